@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.18)
+project(mgserve LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# MG_ENGINE_ONLY builds the LibTorch engine and mgbench alone, e.g. against a
+# CUDA LibTorch from a PyTorch installation (no gRPC, OpenCV or GTest needed).
+option(MG_ENGINE_ONLY "Build only core/engine and the engine benchmarks" OFF)
+
+find_package(Torch REQUIRED)
+find_package(Threads REQUIRED)
+add_compile_options(-Wall -Wextra)
+
+include_directories(${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+
+if(NOT MG_ENGINE_ONLY)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+  find_package(Protobuf REQUIRED)
+  find_package(gRPC CONFIG REQUIRED)
+  find_package(spdlog REQUIRED)
+  find_package(nlohmann_json REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_package(SQLite3 REQUIRED)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+  enable_testing()
+endif()
+
+add_subdirectory(core)
+add_subdirectory(bench)
+if(NOT MG_ENGINE_ONLY)
+  add_subdirectory(proto)
+  add_subdirectory(tools)
+  add_subdirectory(server)
+  add_subdirectory(client)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,43 @@
+// A model directory: the generator plus the optional public latent files and
+// VGG-19 weights, with a manifest of what was found.
+#pragma once
+
+#include <torch/types.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/engine/status.h"
+#include "core/engine/stylegan2/generator.h"
+#include "core/engine/vgg19_features.h"
+
+namespace mg {
+
+struct ManifestEntry {
+  std::string role;    // "generator", "latent_avg", "latent_const_w", ...
+  std::string path;
+  int64_t bytes = 0;
+  std::string sha256;  // hex
+};
+
+struct Model {
+  std::shared_ptr<stylegan2::Generator> generator;
+  torch::Tensor latent_avg;                      // [1,L,w] or undefined
+  torch::Tensor latent_const_w;                  // [1,L,w] or undefined
+  std::vector<torch::Tensor> latent_const_noise; // per noisy layer, or empty
+  std::shared_ptr<Vgg19Features> vgg;            // null when absent
+  std::vector<ManifestEntry> manifest;
+  std::string generator_sha256;                  // keys caches per model
+
+  // latent_avg when present, else truncation.w_avg repeated: [1,L,w].
+  torch::Tensor MeanLatent() const;
+  bool has_specular_start() const {
+    return latent_const_w.defined() && !latent_const_noise.empty();
+  }
+};
+
+// `path` is a model directory or a generator `.pth` file.
+StatusOr<Model> LoadModel(const std::string& path);
+
+}  // namespace mg
