@@ -17,7 +17,7 @@ class FlashRenderer {
                 torch::TensorOptions options = torch::kFloat32);
 
   // maps: encoded [B,9,H,W] (H = W = resolution), used as given.
-  // light_power: optional [3] override (e.g. when it is optimised).
+  // light_power: optional [3] or per-batch [B,3] override (optimised light).
   // Returns gamma-encoded renders [B,N,3,H,W] in [1e-6^(1/2.2), 1].
   torch::Tensor Render(const torch::Tensor& maps,
                        const torch::Tensor& light_power = {}) const;

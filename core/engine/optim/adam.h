@@ -1,0 +1,38 @@
+// Adam over one group of leaf tensors. kAdam keeps its moments across steps;
+// kPublicFreshAdam reproduces the public code, which builds a new Adam every
+// step, so each step is Adam's first: p -= lr * g / (|g| + eps).
+#pragma once
+
+#include <torch/types.h>
+
+#include <vector>
+
+#include "core/engine/optim/reconstruct.h"
+
+namespace mg {
+
+class AdamGroup {
+ public:
+  AdamGroup(std::vector<torch::Tensor> params, double lr, OptimizerMode mode);
+
+  // Applies one step from the params' .grad(); `clip` > 0 rescales each batch
+  // row's gradient so its norm over the group is at most `clip`.
+  void Step(double clip = 0);
+  // Adam state, for non-finite recovery and checkpoints.
+  std::vector<torch::Tensor> State() const;
+  void SetState(const std::vector<torch::Tensor>& state);
+
+  double lr() const { return lr_; }
+  void set_lr(double lr) { lr_ = lr; }
+  const std::vector<torch::Tensor>& params() const { return params_; }
+
+ private:
+  std::vector<torch::Tensor> params_;
+  std::vector<torch::Tensor> m_, v_;
+  double lr_;
+  OptimizerMode mode_;
+  int64_t t_ = 0;
+  static constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-8;
+};
+
+}  // namespace mg

@@ -1,0 +1,88 @@
+// The optimisation loop shared by the latent and per-pixel methods: phase
+// schedule, Adam per variable group, non-finite guard with rollback and step
+// halving, adaptive stopping, progress, cancellation and checkpoints.
+#pragma once
+
+#include <torch/types.h>
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/engine/optim/adam.h"
+#include "core/engine/optim/reconstruct.h"
+#include "core/engine/progress.h"
+#include "core/engine/status.h"
+
+namespace mg {
+
+enum class Phase { kWPlus, kNoise, kJoint, kPixels };
+const char* PhaseName(Phase phase);
+// Which phase iteration `i` (0-based) of `total` runs.
+Phase PhaseAt(PhaseSchedule schedule, int phase_steps, int i, int total);
+
+// Per-start losses of a batch of B independent starts, each [B].
+struct LossTerms {
+  torch::Tensor mse, vgg, total;
+};
+
+struct VariableGroup {
+  std::string name;               // "wplus", "noise", "pixels", "light"
+  std::vector<torch::Tensor> tensors;  // leaves, batch-major [B,...]
+  std::vector<Phase> phases;      // phases it is optimised in
+};
+
+struct FitProblem {
+  std::vector<VariableGroup> groups;
+  std::function<LossTerms(Phase)> evaluate;  // builds the graph
+  Phase single_phase = Phase::kJoint;  // used when no W+/noise split
+  bool alternates = false;             // latent problems follow the schedule
+};
+
+struct FitSettings {
+  std::string stage, start;
+  int resolution = 0;
+  int iterations = 100;  // fixed count, or the max when adaptive
+  bool adaptive = false;
+  int min_iterations = 0;
+  double rel_tolerance = 1e-3;
+  int window = 50;
+  double deadline_s = 0;  // absolute job clock seconds; 0 = none
+  double lr = 0.02;
+  OptimizerMode optimizer = OptimizerMode::kAdam;
+  PhaseSchedule schedule = PhaseSchedule::kAlternate;
+  int phase_steps = 10;
+  double grad_clip = 0;
+  int max_nonfinite_retries = 8;
+  std::string checkpoint_path;  // empty = none
+  int checkpoint_every = 50;
+};
+
+// Job-wide state the loop reports into.
+struct FitContext {
+  ProgressSink* progress = nullptr;
+  CancelToken* cancel = nullptr;
+  std::vector<LossRecord>* history = nullptr;
+  std::chrono::steady_clock::time_point job_start;
+  int planned_steps = 0;   // whole job, for the ETA
+  int done_steps = 0;
+  double step_seconds_sum = 0;
+  int nonfinite_events = 0;
+  // Test hook: poisons the loss at these global step numbers.
+  std::vector<int> inject_nan_at;
+  double Elapsed() const;
+};
+
+struct FitOutcome {
+  std::vector<double> mse, vgg, total;  // per start, at the final variables
+  int iterations = 0;
+};
+
+StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
+                            FitContext& ctx);
+
+// Loss terms at the current variables without building a graph.
+FitOutcome EvaluateNow(FitProblem& problem, Phase phase);
+
+}  // namespace mg

@@ -1,0 +1,57 @@
+#include "core/engine/optim/image_loss.h"
+
+#include <torch/torch.h>
+
+#include "core/engine/flash_renderer.h"
+
+namespace mg {
+
+torch::Tensor GammaEncodeLeaky(const torch::Tensor& linear, double leak) {
+  auto encoded = GammaEncode(linear);
+  if (leak <= 0) return encoded;
+  auto clamped = linear.clamp(1e-6, 1);
+  // Value unchanged; gradient `leak` where the clamp cut it off.
+  return encoded + leak * (linear - clamped - (linear - clamped).detach());
+}
+
+ImageLoss::ImageLoss(torch::Tensor targets,
+                     std::shared_ptr<Vgg19Features> vgg,
+                     ImageLossOptions options)
+    : targets_(std::move(targets)), vgg_(std::move(vgg)),
+      options_(std::move(options)) {
+  if (!uses_vgg()) return;
+  torch::NoGradGuard no_grad;
+  target_features_ = vgg_->Extract(targets_);
+  for (const auto& f : target_features_) feature_count_ += f[0].numel();
+}
+
+LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
+                                Phase phase) const {
+  const int64_t batch = renders_linear.size(0);
+  auto renders = GammaEncodeLeaky(renders_linear, options_.black_leak);
+  auto diff = renders - targets_.unsqueeze(0);  // [B,N,3,R,R]
+  LossTerms t;
+  t.mse = diff.pow(2).reshape({batch, -1}).mean(1);  // [B]
+  if (!uses_vgg()) {
+    t.vgg = torch::zeros_like(t.mse);
+    t.total = t.mse;
+    return t;
+  }
+  const auto& w = phase == Phase::kNoise ? options_.weights_noise
+                                         : options_.weights_wplus;
+  const int64_t views = targets_.size(0);
+  auto features =
+      vgg_->Extract(renders.reshape({batch * views, 3, renders.size(-2),
+                                     renders.size(-1)}));
+  auto sum = torch::zeros({batch}, t.mse.options());
+  for (size_t j = 0; j < features.size(); ++j) {
+    auto f = features[j].view({batch, views, -1});
+    auto g = target_features_[j].view({1, views, -1});
+    sum = sum + w[j] * w[j] * (f - g).pow(2).sum({1, 2});
+  }
+  t.vgg = sum / static_cast<double>(views * feature_count_);
+  t.total = t.mse + options_.vgg_weight * t.vgg;
+  return t;
+}
+
+}  // namespace mg

@@ -1,0 +1,68 @@
+#include "core/engine/optim/latent_problem.h"
+
+#include <torch/torch.h>
+
+#include "core/engine/svbrdf_maps.h"
+
+namespace mg {
+
+LatentProblem::LatentProblem(const stylegan2::Generator& generator,
+                             const FlashRenderer& renderer,
+                             const ImageLoss& loss,
+                             const std::vector<LatentStart>& starts,
+                             const torch::Tensor& light_power,
+                             bool optimize_light)
+    : generator_(generator), renderer_(renderer), loss_(loss) {
+  std::vector<torch::Tensor> ws;
+  for (const auto& s : starts) {
+    names_.push_back(s.name);
+    ws.push_back(s.wplus);
+  }
+  wplus_ = torch::cat(ws, 0).detach().clone().set_requires_grad(true);
+  for (size_t i = 0; i < starts[0].noise.size(); ++i) {
+    std::vector<torch::Tensor> layer;
+    for (const auto& s : starts) layer.push_back(s.noise[i]);
+    noise_.push_back(
+        torch::cat(layer, 0).detach().clone().set_requires_grad(true));
+  }
+  problem_.groups.push_back({"wplus", {wplus_}, {Phase::kWPlus}});
+  problem_.groups.push_back({"noise", noise_, {Phase::kNoise}});
+  const int64_t batch = static_cast<int64_t>(starts.size());
+  if (optimize_light) {
+    light_ = light_power.view({1, 3}).repeat({batch, 1}).detach().clone();
+    light_.set_requires_grad(true);
+    problem_.groups.push_back(
+        {"light", {light_}, {Phase::kWPlus, Phase::kNoise}});
+  }
+  problem_.alternates = true;
+  problem_.evaluate = [this](Phase phase) {
+    auto renders = renderer_.RenderLinear(Maps(), light_);
+    return loss_(renders, phase);
+  };
+}
+
+torch::Tensor LatentProblem::Maps() const {
+  return ClampEncodedMaps(generator_.Synthesis(wplus_, noise_),
+                          RoughnessClamp::kLatent);
+}
+
+LatentStart LatentProblem::Extract(int64_t b) const {
+  LatentStart s;
+  s.name = names_[b];
+  s.wplus = wplus_.detach().narrow(0, b, 1).clone();
+  for (const auto& n : noise_) s.noise.push_back(n.detach().narrow(0, b, 1).clone());
+  return s;
+}
+
+torch::Tensor LatentProblem::LightPower(int64_t b) const {
+  if (!light_.defined()) return renderer_.light_power();
+  return light_.detach()[b].clone();
+}
+
+std::string LatentProblem::start_names() const {
+  std::string s;
+  for (const auto& n : names_) s += (s.empty() ? "" : "+") + n;
+  return s;
+}
+
+}  // namespace mg

@@ -1,0 +1,189 @@
+#include "core/engine/optim/reconstruct.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <set>
+
+#include "core/engine/optim/pixel_maps.h"
+#include "core/engine/stylegan2/random_weights.h"
+#include "core/engine/svbrdf_maps.h"
+#include "core/io/capture_io.h"
+#include "tests/optim/test_scene.h"
+
+namespace mg {
+namespace {
+
+using testing::ProceduralMaps;
+using testing::RenderedCapture;
+using testing::Rmse;
+using testing::SevenLights;
+
+Model TinyModel(uint64_t seed) {
+  stylegan2::RandomGeneratorConfig cfg;
+  cfg.resolution = 32;
+  cfg.max_channels = 32;
+  cfg.mapping_layers = 2;
+  cfg.seed = seed;
+  Model m;
+  m.generator = stylegan2::Generator::FromStateDict(
+                    stylegan2::RandomStateDict(cfg))
+                    .value();
+  m.generator_sha256 = "tiny" + std::to_string(seed);
+  return m;
+}
+
+// Maps of a random latent and noise of `model`, as the optimiser clamps them.
+torch::Tensor GroundTruthMaps(const Model& model, int64_t seed) {
+  torch::manual_seed(seed);
+  torch::NoGradGuard no_grad;
+  const auto& g = *model.generator;
+  auto w = g.BroadcastAndTruncate(
+      g.Mapping(torch::randn({1, g.architecture().z_dim})));
+  // Stay near the mean so the scene is reachable: halfway to a random w.
+  w = 0.5 * (w + model.MeanLatent());
+  std::vector<torch::Tensor> noise;
+  for (auto& n : g.ZeroNoise(1)) noise.push_back(0.5 * torch::randn_like(n));
+  return ClampEncodedMaps(g.Synthesis(w, noise), RoughnessClamp::kLatent);
+}
+
+double RenderError(const torch::Tensor& maps, const Capture& capture) {
+  torch::NoGradGuard no_grad;
+  FlashRenderer r(capture.lighting, maps.size(-1));
+  return Rmse(r.Render(maps)[0], capture.images);
+}
+
+double PixelMapsConstRenderError(const Capture& c) {
+  return RenderError(PixelMaps::ConstInit(c.resolution(), torch::kFloat32), c);
+}
+
+TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
+  Model model = TinyModel(3);
+  auto truth = GroundTruthMaps(model, 11);
+  Capture all = RenderedCapture(truth, 7);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.init = InitMode::kMean;
+  o.iterations = 120;
+  o.holdout = 2;
+  o.lr = 0.05;
+  auto result = Reconstruct(all, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  torch::NoGradGuard no_grad;
+  auto start_maps = ClampEncodedMaps(
+      model.generator->Synthesis(model.MeanLatent(),
+                                 model.generator->ZeroNoise(1)),
+      RoughnessClamp::kLatent);
+  const double start_map_rmse = Rmse(start_maps, truth);
+  const double final_map_rmse = Rmse(result->maps, truth);
+  EXPECT_LT(final_map_rmse, 0.5 * start_map_rmse);
+  // Novel views: the two held-out lights.
+  Capture held = all.Select({5, 6});
+  EXPECT_LT(result->heldout_rmse, 0.5 * RenderError(start_maps, held));
+  EXPECT_EQ(result->start, "mean");
+  EXPECT_EQ(result->iterations, 120);
+  EXPECT_NE(result->summary_json.find("\"method\":\"materialgan\""),
+            std::string::npos);
+  EXPECT_NE(result->summary_json.find("MSE only"), std::string::npos);
+}
+
+TEST(Reconstruct, PaperModePicksTheStartWithTheLowerFinalLoss) {
+  Model model = TinyModel(5);
+  Capture c = RenderedCapture(GroundTruthMaps(model, 2), 4);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.init = InitMode::kPaper;
+  o.iterations = 20;
+  o.cache_dir = ::testing::TempDir() + "/mg_paper_cache";
+  auto result = Reconstruct(c, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  // The final evaluation isn't in the history; re-derive each start's last
+  // recorded loss and check the winner is the lower one.
+  std::map<std::string, double> last;
+  for (const auto& r : result->history) last[r.start] = r.total;
+  ASSERT_EQ(last.size(), 2u);
+  const std::string lower =
+      last["mean"] < last["specular"] ? "mean" : "specular";
+  EXPECT_EQ(result->start, lower);
+  EXPECT_EQ(result->history.size(), 40u);  // 20 steps x 2 starts, one batch
+}
+
+TEST(Reconstruct, PerPixelFitsProceduralMapsWithoutDeadPixels) {
+  auto truth = ProceduralMaps(32);
+  Capture c = RenderedCapture(truth, 7);
+  ReconstructOptions o;
+  o.method = Method::kPerPixel;
+  o.init = InitMode::kConst;
+  o.iterations = 150;
+  o.working_resolution = 32;
+  o.lr = 0.05;
+  auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  auto start = PixelMapsConstRenderError(c);
+  const double final_err = Rmse(result->renders, c.images);
+  EXPECT_LT(final_err, 0.3 * start);
+  // No pixel renders black in every view.
+  auto darkest = std::get<0>(result->renders.amax(1).amax(0).view(-1).min(0));
+  EXPECT_GT(darkest.item<double>(), 0.02);
+  EXPECT_TRUE(torch::isfinite(result->maps).all().item<bool>());
+}
+
+TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
+  Capture c = RenderedCapture(ProceduralMaps(64), 3);
+  ReconstructOptions o;
+  o.method = Method::kPerPixel;
+  o.iterations = 5;
+  o.working_resolution = 16;
+  o.refine_resolutions = {32, 64};
+  o.refine_iterations = 3;
+  auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  ASSERT_EQ(result->stages.size(), 3u);
+  EXPECT_EQ(result->stages[2].resolution, 64);
+  EXPECT_EQ(result->maps.size(-1), 64);
+  EXPECT_EQ(result->iterations, 5);  // main run; refinement is in history
+  std::set<int> refined;
+  for (const auto& r : result->history)
+    if (r.stage == "refine") refined.insert(r.resolution);
+  EXPECT_EQ(refined, (std::set<int>{32, 64}));
+}
+
+TEST(Reconstruct, RejectsAHoldoutThatLeavesNothingToFit) {
+  Capture c = RenderedCapture(ProceduralMaps(8), 2);
+  ReconstructOptions o;
+  o.method = Method::kPerPixel;
+  o.holdout = 2;
+  auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(Reconstruct, MaterialGanWithoutAModelIsAFailedPrecondition) {
+  Capture c = RenderedCapture(ProceduralMaps(8), 2);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(Reconstruct, PerPixelOnCardsBlueFitsFarBetterThanTheConstantStart) {
+  auto capture = LoadCapture(std::string(MG_SOURCE_DIR) + "/samples/cards-blue");
+  ASSERT_TRUE(capture.ok()) << capture.status().ToString();
+  ReconstructOptions o;
+  o.method = Method::kPerPixel;
+  o.iterations = 150;
+  o.working_resolution = 64;
+  o.lr = 0.05;
+  auto result = Reconstruct(*capture, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  auto targets = ResampleImages(capture->images, 64);
+  FlashRenderer r(capture->lighting, 64);
+  torch::NoGradGuard no_grad;
+  auto start = Rmse(r.Render(PixelMaps::ConstInit(64, torch::kFloat32))[0],
+                    targets);
+  EXPECT_LT(Rmse(result->renders, targets), 0.4 * start);
+}
+
+}  // namespace
+}  // namespace mg
