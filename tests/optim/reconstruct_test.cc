@@ -116,7 +116,6 @@ TEST(Reconstruct, PerPixelFitsProceduralMapsWithoutDeadPixels) {
   o.init = InitMode::kConst;
   o.iterations = 150;
   o.working_resolution = 32;
-  o.lr = 0.05;
   auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   auto start = PixelMapsConstRenderError(c);
@@ -174,7 +173,6 @@ TEST(Reconstruct, PerPixelOnCardsBlueFitsFarBetterThanTheConstantStart) {
   o.method = Method::kPerPixel;
   o.iterations = 150;
   o.working_resolution = 64;
-  o.lr = 0.05;
   auto result = Reconstruct(*capture, nullptr, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   auto targets = ResampleImages(capture->images, 64);

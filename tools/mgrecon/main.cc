@@ -50,7 +50,10 @@ int main(int argc, char** argv) {
   app.add_option("--working-resolution", o.working_resolution,
                  "per-pixel working size (materialgan: the generator's)");
   app.add_option("--holdout", o.holdout, "leave the last K photos out");
-  app.add_option("--lr", o.lr, "step size");
+  app.add_option("--lr", o.lr, "latent step size");
+  app.add_option("--pixel-lr", o.pixel_lr, "per-pixel step size");
+  app.add_option("--normal-prior", o.pixel_normal_prior, "per-pixel");
+  app.add_option("--smoothness", o.pixel_smoothness, "per-pixel TV");
   app.add_option("--optimizer", optimizer_name, "adam|public (fresh Adam)")
       ->check(CLI::IsMember({"adam", "public"}));
   app.add_option("--schedule", schedule_name, "alternate|sequential|joint")

@@ -258,6 +258,13 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
           std::max(0, ctx.planned_steps - ctx.done_steps) * mean_step;
       ctx.progress->OnProgress(ev);
     }
+    if (ctx.snapshot && ctx.snapshot_every > 0 && problem.maps &&
+        ctx.done_steps % ctx.snapshot_every == 0) {
+      torch::NoGradGuard no_grad;
+      const int64_t best = tot.argmin().item<int64_t>();
+      ctx.snapshot(problem.maps().narrow(0, best, 1), ctx.done_steps,
+                   settings.stage);
+    }
     if (!settings.checkpoint_path.empty() && settings.checkpoint_every > 0 &&
         (i + 1) % settings.checkpoint_every == 0) {
       MG_RETURN_IF_ERROR(

@@ -38,6 +38,7 @@ struct FitProblem {
   std::function<LossTerms(Phase)> evaluate;  // builds the graph
   Phase single_phase = Phase::kJoint;  // used when no W+/noise split
   bool alternates = false;             // latent problems follow the schedule
+  std::function<torch::Tensor()> maps;  // [B,9,R,R] current, for snapshots
 };
 
 struct FitSettings {
@@ -71,6 +72,9 @@ struct FitContext {
   int nonfinite_events = 0;
   // Test hook: poisons the loss at these global step numbers.
   std::vector<int> inject_nan_at;
+  // ReconstructOptions::snapshot and its period in done_steps.
+  std::function<void(const torch::Tensor&, int, const std::string&)> snapshot;
+  int snapshot_every = 0;
   double Elapsed() const;
 };
 

@@ -35,6 +35,7 @@ LatentProblem::LatentProblem(const stylegan2::Generator& generator,
         {"light", {light_}, {Phase::kWPlus, Phase::kNoise}});
   }
   problem_.alternates = true;
+  problem_.maps = [this] { return Maps(); };
   problem_.evaluate = [this](Phase phase) {
     auto renders = renderer_.RenderLinear(Maps(), light_);
     return loss_(renders, phase);

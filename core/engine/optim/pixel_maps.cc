@@ -74,4 +74,12 @@ torch::Tensor PixelMaps::ConstInit(int64_t res, torch::TensorOptions opts) {
                     1);
 }
 
+torch::Tensor PixelMaps::BroadConstInit(int64_t res,
+                                        torch::TensorOptions opts) {
+  auto maps = ConstInit(res, opts);
+  maps.narrow(1, 5, 1).fill_(0.5 * 2 - 1);
+  maps.narrow(1, 6, 3).fill_(0.1 * 2 - 1);
+  return maps;
+}
+
 }  // namespace mg

@@ -22,6 +22,9 @@ class PixelMaps {
   // Public inits (fact sheet §7.3): "random" (seeded) and "const".
   static torch::Tensor RandomInit(int64_t res, torch::TensorOptions opts);
   static torch::Tensor ConstInit(int64_t res, torch::TensorOptions opts);
+  // The project's constant start: roughness v = 0.5 (r = 0.22) so the
+  // highlight lobe is broad enough to pull on the specular channels.
+  static torch::Tensor BroadConstInit(int64_t res, torch::TensorOptions opts);
 
  private:
   torch::Tensor variable_;

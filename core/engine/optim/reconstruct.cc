@@ -61,6 +61,18 @@ int MainBudget(const ReconstructOptions& o) {
   return o.iterations > 0 ? o.iterations : o.max_iterations;
 }
 
+// Flat-normal prior and total variation of encoded maps [1,9,R,R] -> [1].
+torch::Tensor PixelPriors(const torch::Tensor& maps, double normal_w,
+                          double smooth_w) {
+  auto xy = maps.narrow(1, channels::kNormal, 2);
+  auto prior = normal_w * xy.pow(2).mean();
+  auto dx = (maps.narrow(3, 1, maps.size(3) - 1) -
+             maps.narrow(3, 0, maps.size(3) - 1)).abs().mean();
+  auto dy = (maps.narrow(2, 1, maps.size(2) - 1) -
+             maps.narrow(2, 0, maps.size(2) - 1)).abs().mean();
+  return (prior + smooth_w * (dx + dy)).view({1});
+}
+
 // Per-pixel fit of `init` [1,9,R,R] against `targets` [N,3,R,R].
 StatusOr<torch::Tensor> FitPixels(Job& job, const torch::Tensor& init,
                                   const torch::Tensor& targets,
@@ -75,9 +87,16 @@ StatusOr<torch::Tensor> FitPixels(Job& job, const torch::Tensor& init,
   FitProblem problem;
   problem.groups.push_back({"pixels", {pixels.variable()}, {Phase::kPixels}});
   problem.single_phase = Phase::kPixels;
+  const bool priors = param == PixelParam::kBounded;
+  const double normal_w = job.options.pixel_normal_prior;
+  const double smooth_w = job.options.pixel_smoothness;
   problem.evaluate = [&](Phase phase) {
-    return loss(renderer.RenderLinear(pixels.Encoded()), phase);
+    auto maps = pixels.Encoded();
+    LossTerms t = loss(renderer.RenderLinear(maps), phase);
+    if (priors) t.total = t.total + PixelPriors(maps, normal_w, smooth_w);
+    return t;
   };
+  problem.maps = [&] { return pixels.Encoded(); };
   MG_ASSIGN_OR_RETURN(FitOutcome out, RunFit(problem, settings, job.ctx));
   job.result.final_mse = out.mse[0];
   job.result.final_vgg = 0;
@@ -94,10 +113,11 @@ StatusOr<torch::Tensor> RunPerPixel(Job& job, const torch::Tensor& targets) {
   const bool random = o.init == InitMode::kRandom;
   job.result.start = random ? "random" : "const";
   auto init = random ? PixelMaps::RandomInit(res, opts)
-                     : PixelMaps::ConstInit(res, opts);
+              : o.public_mode ? PixelMaps::ConstInit(res, opts)
+                              : PixelMaps::BroadConstInit(res, opts);
   FitSettings s = MainSettings(o, "optimise", static_cast<int>(res));
   s.start = job.result.start;
-  if (o.lr == ReconstructOptions().lr) s.lr = o.refine_lr;  // public 0.01
+  s.lr = o.public_mode ? o.refine_lr : o.pixel_lr;
   return FitPixels(job, init, targets, s,
                    o.public_mode ? PixelParam::kDirect : PixelParam::kBounded);
 }
@@ -306,6 +326,9 @@ std::string ReconstructOptions::ToJson() const {
       .Add("refine_resolutions", refine_resolutions)
       .Add("refine_iterations", refine_iterations)
       .Add("refine_lr", refine_lr)
+      .Add("pixel_normal_prior", pixel_normal_prior)
+      .Add("pixel_smoothness", pixel_smoothness)
+      .Add("pixel_lr", pixel_lr)
       .Add("optimize_light", optimize_light)
       .Add("grad_clip", grad_clip)
       .Add("holdout", holdout)
@@ -341,6 +364,8 @@ StatusOr<ReconstructResult> Reconstruct(const Capture& capture,
   job.ctx.cancel = cancel;
   job.ctx.history = &job.result.history;
   job.ctx.job_start = std::chrono::steady_clock::now();
+  job.ctx.snapshot = options.snapshot;
+  job.ctx.snapshot_every = options.snapshot_every;
   const int res = options.method == Method::kMaterialGan
                       ? model->generator->architecture().resolution
                       : options.working_resolution;

@@ -4,6 +4,7 @@
 
 #include <torch/types.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,11 @@ struct ReconstructOptions {
   int refine_iterations = 20;
   double refine_lr = 0.01;
   bool refine_at_working = false;  // per-pixel polish of the decoded maps
+  // Per-pixel priors (project mode only): pull normals towards flat and
+  // penalise total variation, so ill-posed pixels follow their neighbours.
+  double pixel_normal_prior = 0.1;
+  double pixel_smoothness = 1e-2;
+  double pixel_lr = 0.05;        // per-pixel method (public: 0.01)
   bool optimize_light = false;
   double grad_clip = 0;          // 0 = off (global norm per group)
   int max_nonfinite_retries = 8;
@@ -53,6 +59,14 @@ struct ReconstructOptions {
   std::string cache_dir;         // derived specular start cache
   std::string checkpoint_path;   // resume state (read and written)
   int checkpoint_every = 50;
+  // Benchmarks: after every `snapshot_every`-th optimiser step of the job
+  // (counted over trials, main runs and refinement; 0 = never), the current
+  // maps [1,9,R,R] of the start with the lowest loss, the job's step count
+  // and the stage name. Not part of ToJson.
+  std::function<void(const torch::Tensor& maps, int iteration,
+                     const std::string& stage)>
+      snapshot;
+  int snapshot_every = 0;
 
   std::string ToJson() const;
 };
