@@ -1,1 +1,35 @@
-# populated by the proto work
+# Generated C++ messages and gRPC stubs for the API -> static lib mg_proto.
+# Outputs land in ${CMAKE_BINARY_DIR}/proto/<package path>, so code includes
+# "proto/materialgan/v1/materialgan.grpc.pb.h".
+set(MG_PROTO_FILES
+    materialgan/v1/materialgan.proto
+    grpc/health/v1/health.proto)
+set(MG_PROTO_OUT ${CMAKE_BINARY_DIR}/proto)
+find_program(MG_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+
+set(MG_PROTO_SOURCES)
+foreach(proto ${MG_PROTO_FILES})
+  string(REGEX REPLACE "\\.proto$" "" stem ${proto})
+  set(outs ${MG_PROTO_OUT}/${stem}.pb.cc ${MG_PROTO_OUT}/${stem}.pb.h
+           ${MG_PROTO_OUT}/${stem}.grpc.pb.cc ${MG_PROTO_OUT}/${stem}.grpc.pb.h)
+  add_custom_command(
+    OUTPUT ${outs}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${MG_PROTO_OUT}
+    COMMAND protobuf::protoc
+            --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+            --cpp_out=${MG_PROTO_OUT}
+            --grpc_out=${MG_PROTO_OUT}
+            --plugin=protoc-gen-grpc=${MG_GRPC_CPP_PLUGIN}
+            ${CMAKE_CURRENT_SOURCE_DIR}/${proto}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${proto}
+    COMMENT "protoc ${proto}"
+    VERBATIM)
+  list(APPEND MG_PROTO_SOURCES ${MG_PROTO_OUT}/${stem}.pb.cc
+       ${MG_PROTO_OUT}/${stem}.grpc.pb.cc)
+endforeach()
+
+add_library(mg_proto STATIC ${MG_PROTO_SOURCES})
+target_include_directories(mg_proto PUBLIC ${MG_PROTO_OUT} ${CMAKE_BINARY_DIR})
+target_link_libraries(mg_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+# Generated code is not ours to warn about.
+target_compile_options(mg_proto PRIVATE -w)

@@ -30,8 +30,12 @@ torch::Tensor ClampEncodedMaps(const torch::Tensor& maps,
 
 torch::Tensor ReconstructNormal(const torch::Tensor& xy, double q_eps) {
   auto nxy = xy.clamp(-1, 1);                                 // [B,2,H,W]
-  auto q = (nxy * nxy).sum(1, true).clamp(0, 1 - q_eps);      // [B,1,H,W]
-  auto n = torch::cat({nxy, (1 - q).sqrt()}, 1);              // [B,3,H,W]
+  // z^2 = 1 - clamp(q, 0, 1 - q_eps), written as a clamp of 1 - q: the same
+  // values and gradients, but float32 holds q_eps = 1e-6 itself exactly
+  // enough, while 1 - (1 - 1e-6) is off by 1%, which at horizon normals
+  // moved renders by up to 5e-4 from a float64 reference.
+  auto z2 = (1 - (nxy * nxy).sum(1, true)).clamp(q_eps, 1);  // [B,1,H,W]
+  auto n = torch::cat({nxy, z2.sqrt()}, 1);                   // [B,3,H,W]
   return n / n.norm(2, 1, true);
 }
 

@@ -18,14 +18,14 @@ namespace mg::stylegan2 {
 using StateDict = std::map<std::string, torch::Tensor>;
 
 struct Architecture {
-  int resolution = 0;        // output side, e.g. 256
-  int num_ws = 0;            // W+ rows, e.g. 14
-  int w_dim = 0;             // e.g. 512
-  int z_dim = 0;             // e.g. 512
-  int image_channels = 0;    // e.g. 9
-  int mapping_layers = 0;    // e.g. 8
-  std::vector<int> block_channels;    // per resolution 4, 8, ..., e.g. 512..128
-  std::vector<int> noise_resolutions; // per noisy layer i, e.g. 4,8,8,...,256
+  int resolution = 0;               // output side, e.g. 256
+  int num_ws = 0;                   // W+ rows, e.g. 14
+  int w_dim = 0;                    // e.g. 512
+  int z_dim = 0;                    // e.g. 512
+  int image_channels = 0;           // e.g. 9
+  int mapping_layers = 0;           // e.g. 8
+  std::vector<int> block_channels;  // per resolution 4, 8, ..., e.g. 512..128
+  std::vector<int> noise_resolutions;  // per noisy layer i, e.g. 4,8,8,...,256
   int64_t parameter_count = 0;
 };
 
@@ -41,7 +41,12 @@ class Generator {
   torch::Tensor Mapping(const torch::Tensor& z) const;
   // w [B,w_dim] -> W+ [B,num_ws,w_dim] through truncation (psi 1).
   torch::Tensor BroadcastAndTruncate(const torch::Tensor& w) const;
+  // Checks the Synthesis inputs: W+ [B,num_ws,w_dim], one noise map
+  // [B or 1,1,r_i,r_i] per noisy layer i (list index i drives layer i).
+  Status ValidateInputs(const torch::Tensor& wplus,
+                        const std::vector<torch::Tensor>& noises) const;
   // W+ [B,num_ws,w_dim], noises[i] [B or 1,1,r_i,r_i] -> raw [B,C,res,res].
+  // Inputs that fail ValidateInputs throw c10::Error.
   torch::Tensor Synthesis(const torch::Tensor& wplus,
                           const std::vector<torch::Tensor>& noises) const;
 
@@ -53,6 +58,9 @@ class Generator {
   // Moves weights to a device/dtype (e.g. kFloat64 for gradient checks).
   void To(torch::TensorOptions options);
   torch::TensorOptions options() const;
+
+  // Every internal weight tensor (frozen: none requires grad).
+  std::vector<torch::Tensor> Weights() const;
 
   ~Generator();
 

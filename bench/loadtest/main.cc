@@ -1,0 +1,196 @@
+// mgloadtest: N clients each submit a capture, watch the job to its end and
+// repeat, for a bounded time against one mgserver. Reports throughput,
+// latency percentiles (accept and end to end) and errors by status code.
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "materialgan/v1/materialgan.grpc.pb.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace pb = ::materialgan::v1;
+using Clock = std::chrono::steady_clock;
+
+struct Config {
+  std::string server = "127.0.0.1:50051", token, capture;
+  int clients = 4;
+  double duration_s = 30;
+  std::string method = "perpixel";
+  int iterations = 20, resolution = 0;
+  bool allow_cache = false, json = false;
+};
+
+struct Stats {
+  std::mutex mu;
+  std::vector<double> accept_s, total_s;
+  std::map<std::string, int> errors;  // status code or final state
+  int succeeded = 0;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  size_t i = static_cast<size_t>(p / 100.0 * (v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+std::map<std::string, std::string> ReadCapture(const std::string& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    files[e.path().filename().string()] = s.str();
+  }
+  return files;
+}
+
+std::unique_ptr<grpc::ClientContext> Context(const Config& c) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  if (!c.token.empty()) ctx->AddMetadata("authorization", "Bearer " + c.token);
+  return ctx;
+}
+
+// One submit + watch; records into `stats`.
+void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
+            const std::map<std::string, std::string>& files, uint64_t seed,
+            Stats* stats) {
+  Clock::time_point t0 = Clock::now();
+  pb::SubmitHeader header;
+  header.mutable_options()->set_method(c.method == "perpixel" ? pb::PERPIXEL
+                                                              : pb::MATERIALGAN);
+  header.mutable_options()->set_iterations(c.iterations);
+  header.mutable_options()->set_working_resolution(c.resolution);
+  if (!c.allow_cache) header.mutable_options()->set_seed(seed);
+  for (const auto& [name, bytes] : files) {
+    pb::FileInfo* f = header.add_files();
+    f->set_name(name);
+    f->set_size(static_cast<int64_t>(bytes.size()));
+  }
+  pb::Job job;
+  grpc::Status s;
+  {
+    auto ctx = Context(c);
+    auto writer = stub->SubmitJob(ctx.get(), &job);
+    pb::SubmitJobRequest req;
+    *req.mutable_header() = header;
+    bool open = writer->Write(req);
+    for (const auto& [name, bytes] : files) {
+      if (!open) break;
+      req.Clear();
+      req.mutable_chunk()->set_name(name);
+      req.mutable_chunk()->set_data(bytes);
+      req.mutable_chunk()->set_last(true);
+      open = writer->Write(req);
+    }
+    writer->WritesDone();
+    s = writer->Finish();
+  }
+  double accept = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!s.ok()) {
+    std::lock_guard<std::mutex> lock(stats->mu);
+    ++stats->errors["submit code " + std::to_string(s.error_code())];
+    return;
+  }
+  auto ctx = Context(c);
+  pb::WatchJobRequest wreq;
+  wreq.set_id(job.id());
+  auto reader = stub->WatchJob(ctx.get(), wreq);
+  pb::JobEvent e;
+  pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
+  while (reader->Read(&e)) {
+    if (e.kind() == pb::STATE) last = e.state();
+  }
+  s = reader->Finish();
+  double total = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::lock_guard<std::mutex> lock(stats->mu);
+  stats->accept_s.push_back(accept);
+  if (!s.ok()) {
+    ++stats->errors["watch code " + std::to_string(s.error_code())];
+  } else if (last != pb::SUCCEEDED) {
+    ++stats->errors["job " + pb::JobState_Name(last)];
+  } else {
+    ++stats->succeeded;
+    stats->total_s.push_back(total);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config c;
+  CLI::App app{"mgloadtest: concurrent submit+watch load against mgserver"};
+  app.add_option("--server", c.server)->capture_default_str();
+  app.add_option("--token", c.token);
+  app.add_option("--capture", c.capture, "registered capture folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--clients", c.clients)->capture_default_str();
+  app.add_option("--duration", c.duration_s, "seconds of new submissions")
+      ->capture_default_str();
+  app.add_option("--method", c.method)
+      ->check(CLI::IsMember({"perpixel", "materialgan"}));
+  app.add_option("--iterations", c.iterations)->capture_default_str();
+  app.add_option("--resolution", c.resolution, "working resolution (0: default)");
+  app.add_flag("--allow-cache", c.allow_cache,
+               "identical submissions (cache hits) instead of distinct seeds");
+  app.add_flag("--json", c.json, "one JSON report line");
+  CLI11_PARSE(app, argc, argv);
+
+  const auto files = ReadCapture(c.capture);
+  Stats stats;
+  std::atomic<uint64_t> seed{1};
+  auto channel = grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
+  Clock::time_point start = Clock::now();
+  Clock::time_point stop =
+      start + std::chrono::milliseconds(static_cast<int64_t>(c.duration_s * 1000));
+  std::vector<std::thread> clients;
+  for (int i = 0; i < c.clients; ++i) {
+    clients.emplace_back([&] {
+      auto stub = pb::MaterialGan::NewStub(channel);
+      while (Clock::now() < stop) RunOne(c, stub.get(), files, seed++, &stats);
+    });
+  }
+  for (auto& t : clients) t.join();
+  double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+
+  int errors = 0;
+  for (const auto& [k, n] : stats.errors) errors += n;
+  double throughput = stats.succeeded / elapsed;
+  if (c.json) {
+    std::cout << "{\"clients\":" << c.clients << ",\"seconds\":" << elapsed
+              << ",\"succeeded\":" << stats.succeeded << ",\"errors\":" << errors
+              << ",\"jobs_per_second\":" << throughput
+              << ",\"accept_p50_s\":" << Percentile(stats.accept_s, 50)
+              << ",\"accept_p99_s\":" << Percentile(stats.accept_s, 99)
+              << ",\"total_p50_s\":" << Percentile(stats.total_s, 50)
+              << ",\"total_p90_s\":" << Percentile(stats.total_s, 90)
+              << ",\"total_p99_s\":" << Percentile(stats.total_s, 99) << "}\n";
+  } else {
+    std::cout << "clients " << c.clients << ", " << elapsed << " s\n"
+              << "succeeded " << stats.succeeded << " (" << throughput
+              << " jobs/s), errors " << errors << "\n"
+              << "accept latency p50 " << Percentile(stats.accept_s, 50)
+              << " s, p90 " << Percentile(stats.accept_s, 90) << " s, p99 "
+              << Percentile(stats.accept_s, 99) << " s\n"
+              << "end-to-end latency p50 " << Percentile(stats.total_s, 50)
+              << " s, p90 " << Percentile(stats.total_s, 90) << " s, p99 "
+              << Percentile(stats.total_s, 99) << " s\n";
+    for (const auto& [k, n] : stats.errors) std::cout << "  " << k << ": " << n << "\n";
+  }
+  return errors == 0 ? 0 : 1;
+}

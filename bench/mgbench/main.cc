@@ -1,0 +1,151 @@
+// mgbench: error against wall-clock time for a matrix of configurations and
+// scenes, throughput, numerical stability and skip measurements.
+// See docs/benchmarks.md.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "bench/mgbench/flags.h"
+#include "bench/mgbench/matrix.h"
+#include "bench/mgbench/skips.h"
+#include "bench/mgbench/stability.h"
+#include "bench/mgbench/throughput.h"
+
+namespace {
+
+constexpr char kUsage[] = R"(mgbench --out DIR [mode...] [options]
+Modes (any combination; --quick when none is given):
+  --quick        error-vs-time matrix: 64^2 random generator and scenes,
+                 every iteration count x0.1 -> DIR/bench.json (+ plots)
+  --full         the matrix at 256^2 with the public budgets
+  --throughput   per-stage time and GFLOP/s, photos and resolution sweeps
+                 -> DIR/throughput.json (--full-size: 256^2 public generator,
+                 --job: also time whole public and paper jobs)
+  --stability    extreme maps, lights, learning rates, float32 vs float64
+                 -> DIR/stability.json
+  --skips        what each skip saves and costs -> DIR/skips.json
+Options:
+  --scale F          common factor on every iteration count (matrix, skips)
+  --res N            scene (and random generator) resolution
+  --gen-channels N   random generator's max channels
+  --vgg              attach a random VGG-19 in quick mode
+  --model DIR        a trained model directory instead of random weights
+  --cards DIR        the cards-blue capture (default: samples/cards-blue)
+  --scenes LIST      e.g. manifold-1,diffuse,glossy,metallic,normals,
+                     stochastic,cards-blue
+  --configs LIST     public,public-persistent,public-novgg,paper,
+                     paper-persistent,adaptive,adaptive-novgg,perpixel
+  --snapshot-every N steps between error points
+  --device D         throughput device (cpu, cuda)
+  --budget-s S       throughput: skip jobs that would not fit
+  --threads N        LibTorch threads (default: all hardware threads)
+)";
+
+std::string DefaultCards() {
+  for (const char* p :
+       {"samples/cards-blue", MG_BENCH_SOURCE_DIR "/samples/cards-blue"})
+    if (std::filesystem::exists(std::string(p) + "/camera_pos.txt")) return p;
+  return "";
+}
+
+int Fail(const mg::Status& s) {
+  std::fprintf(stderr, "mgbench: %s\n", s.ToString().c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace mg::bench;
+  auto flags = Flags::Parse(
+      argc, argv,
+      {"quick", "full", "throughput", "stability", "skips", "full-size", "job",
+       "vgg", "help"},
+      {"out", "scale", "res", "gen-channels", "model", "cards", "scenes",
+       "configs", "snapshot-every", "device", "budget-s", "threads"});
+  if (!flags.ok()) {
+    std::fprintf(stderr, "mgbench: %s\n%s", flags.status().ToString().c_str(),
+                 kUsage);
+    return 2;
+  }
+  const Flags& f = *flags;
+  if (f.Has("help")) {
+    std::printf("%s", kUsage);
+    return 0;
+  }
+  if (!f.Has("out")) {
+    std::fprintf(stderr, "mgbench: --out DIR is required\n%s", kUsage);
+    return 2;
+  }
+  const std::string out = f.Get("out", "");
+  auto threads = f.GetInt("threads", 0);
+  auto scale = f.GetDouble("scale", -1);
+  auto res = f.GetInt("res", 0);
+  auto channels = f.GetInt("gen-channels", 0);
+  auto every = f.GetInt("snapshot-every", 0);
+  auto budget = f.GetDouble("budget-s", 0);
+  for (const mg::Status& s :
+       {threads.status(), scale.status(), res.status(), channels.status(),
+        every.status(), budget.status()})
+    if (!s.ok()) return Fail(s);
+  const int n_threads =
+      *threads > 0 ? *threads
+                   : static_cast<int>(std::thread::hardware_concurrency());
+
+  const bool any_mode = f.Has("quick") || f.Has("full") ||
+                        f.Has("throughput") || f.Has("stability") ||
+                        f.Has("skips");
+  if (f.Has("quick") || f.Has("full") || !any_mode) {
+    MatrixSettings m = f.Has("full") ? FullMatrix() : QuickMatrix();
+    if (!f.Has("full")) m.generator.vgg = f.Has("vgg");
+    if (*scale > 0) m.scale = *scale;
+    if (*res > 0) m.scene_resolution = m.generator.resolution = *res;
+    if (*channels > 0) m.generator.max_channels = *channels;
+    if (*every > 0) m.snapshot_every = *every;
+    m.model_dir = f.Get("model", "");
+    m.cards_dir = f.Get("cards", DefaultCards());
+    m.scenes = f.Get("scenes", m.scenes);
+    m.configs = f.Get("configs", m.configs);
+    if (m.configs.empty() && !m.generator.vgg && m.model_dir.empty()) {
+      // Without VGG the -novgg variants repeat their base configs.
+      m.configs =
+          "public,public-persistent,paper,paper-persistent,adaptive,"
+          "perpixel";
+    }
+    m.threads = n_threads;
+    if (auto s = RunMatrix(m, out); !s.ok()) return Fail(s);
+  }
+  if (f.Has("throughput")) {
+    ThroughputSettings t =
+        f.Has("full-size") ? FullSizeThroughput() : QuickThroughput();
+    if (*res > 0) t.generator.resolution = *res;
+    if (*channels > 0) t.generator.max_channels = *channels;
+    t.model_dir = f.Get("model", "");
+    t.device = f.Get("device", "cpu");
+    t.job = f.Has("job");
+    t.budget_s = *budget;
+    if (*scale > 0) t.job_scale = *scale;
+    t.threads = n_threads;
+    if (auto s = RunThroughput(t, out); !s.ok()) return Fail(s);
+  }
+  if (f.Has("stability")) {
+    StabilitySettings st;
+    if (*res > 0) st.resolution = *res;
+    if (*scale > 0) st.iterations = std::max(1, static_cast<int>(600 * *scale));
+    st.threads = n_threads;
+    if (auto s = RunStability(st, out); !s.ok()) return Fail(s);
+  }
+  if (f.Has("skips")) {
+    SkipSettings sk;
+    sk.generator = QuickMatrix().generator;
+    if (*scale > 0) sk.scale = *scale;
+    if (*res > 0) sk.resolution = *res;
+    if (*channels > 0) sk.generator.max_channels = *channels;
+    sk.model_dir = f.Get("model", "");
+    sk.threads = n_threads;
+    if (auto s = RunSkips(sk, out); !s.ok()) return Fail(s);
+  }
+  return 0;
+}

@@ -1,0 +1,343 @@
+#include "client/commands.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+
+#include "client/exit_codes.h"
+#include "client/output.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "materialgan/v1/materialgan.grpc.pb.h"
+
+namespace mg::client {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr size_t kChunkBytes = 1 << 20;
+const std::set<std::string> kCalibration = {"camera_pos.txt", "light_pos.txt",
+                                            "image_size.txt",
+                                            "light_power.txt"};
+
+bool IsImage(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+}
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  static const char* const kNames[] = {
+      "OK",        "CANCELLED",          "UNKNOWN",           "INVALID_ARGUMENT",
+      "DEADLINE_EXCEEDED", "NOT_FOUND",  "ALREADY_EXISTS",    "PERMISSION_DENIED",
+      "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION", "ABORTED", "OUT_OF_RANGE",
+      "UNIMPLEMENTED", "INTERNAL",       "UNAVAILABLE",       "DATA_LOSS",
+      "UNAUTHENTICATED"};
+  int i = static_cast<int>(code);
+  return i >= 0 && i <= 16 ? kNames[i] : "UNKNOWN";
+}
+
+int Fail(const grpc::Status& s, const std::string& what) {
+  std::cerr << "mgclient: " << what << ": " << s.error_message() << " ["
+            << StatusCodeName(s.error_code()) << "]\n";
+  return ExitCodeFor(s);
+}
+
+// The files to upload: a folder's photos and calibration files, or the
+// listed files themselves.
+bool CollectFiles(const std::vector<std::string>& inputs,
+                  std::vector<fs::path>* files) {
+  std::error_code ec;
+  if (inputs.size() == 1 && fs::is_directory(inputs[0], ec)) {
+    for (const auto& entry : fs::directory_iterator(inputs[0], ec)) {
+      const fs::path& p = entry.path();
+      if (entry.is_regular_file() &&
+          (IsImage(p) || kCalibration.count(p.filename().string()))) {
+        files->push_back(p);
+      }
+    }
+  } else {
+    for (const std::string& in : inputs) {
+      if (!fs::is_regular_file(in, ec)) {
+        std::cerr << "mgclient: " << in << " is not a file or folder\n";
+        return false;
+      }
+      files->push_back(in);
+    }
+  }
+  std::sort(files->begin(), files->end());
+  return true;
+}
+
+// Streams events until the job ends; the exit code follows its final state.
+int StreamEvents(const Connection& c, const std::string& id, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(false);
+  pb::WatchJobRequest request;
+  request.set_id(id);
+  auto reader = stub->WatchJob(ctx.get(), request);
+  EventPrinter printer(json, isatty(STDERR_FILENO));
+  pb::JobEvent event;
+  pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
+  while (reader->Read(&event)) {
+    printer.Print(event);
+    if (event.kind() == pb::STATE) last = event.state();
+  }
+  printer.Finish();
+  grpc::Status s = reader->Finish();
+  if (!s.ok()) return Fail(s, "watch " + id);
+  switch (last) {
+    case pb::SUCCEEDED: return kExitOk;
+    case pb::FAILED: return kExitJobFailed;
+    case pb::CANCELLED: return kExitJobCancelled;
+    default:
+      std::cerr << "mgclient: watch of " << id << " ended before the job did\n";
+      return kExitError;
+  }
+}
+
+}  // namespace
+
+int Submit(const Connection& c, const SubmitArgs& args, bool json) {
+  std::vector<fs::path> files;
+  if (!CollectFiles(args.inputs, &files)) return kExitUsage;
+  pb::SubmitHeader header;
+  *header.mutable_options() = args.options;
+  header.set_label(args.label);
+  header.set_idempotency_key(args.idempotency_key);
+  bool has_calibration = false;
+  for (const fs::path& f : files) {
+    std::error_code ec;
+    pb::FileInfo* info = header.add_files();
+    info->set_name(f.filename().string());
+    info->set_size(static_cast<int64_t>(fs::file_size(f, ec)));
+    if (ec) {
+      std::cerr << "mgclient: cannot read " << f << "\n";
+      return kExitUsage;
+    }
+    has_calibration |= kCalibration.count(f.filename().string()) > 0;
+  }
+  if (args.frame_size_cm > 0) {
+    header.mutable_raw_photos()->set_frame_size_cm(args.frame_size_cm);
+    header.mutable_raw_photos()->set_frame_depth_cm(args.frame_depth_cm);
+  } else if (!has_calibration && !files.empty()) {
+    std::cerr << "mgclient: no calibration files (camera_pos.txt, ...): for "
+                 "raw photos of the tag frame pass --frame-size-cm\n";
+    return kExitUsage;
+  }
+
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(false);
+  pb::Job job;
+  auto writer = stub->SubmitJob(ctx.get(), &job);
+  pb::SubmitJobRequest request;
+  *request.mutable_header() = header;
+  bool open = writer->Write(request);
+  std::string buffer(kChunkBytes, '\0');
+  for (size_t i = 0; open && i < files.size(); ++i) {
+    std::ifstream in(files[i], std::ios::binary);
+    int64_t offset = 0;
+    const int64_t size = header.files(static_cast<int>(i)).size();
+    while (open && offset < size) {
+      in.read(buffer.data(), buffer.size());
+      std::streamsize n = in.gcount();
+      if (n <= 0) break;  // the file shrank; the server reports it
+      request.Clear();
+      pb::FileChunk* chunk = request.mutable_chunk();
+      chunk->set_name(files[i].filename().string());
+      chunk->set_offset(offset);
+      chunk->set_data(buffer.data(), static_cast<size_t>(n));
+      offset += n;
+      chunk->set_last(offset >= size);
+      open = writer->Write(request);
+    }
+  }
+  writer->WritesDone();
+  grpc::Status s = writer->Finish();
+  if (!s.ok()) return Fail(s, "submit");
+  if (json) {
+    std::cout << ToJsonLine(job) << std::endl;
+  } else {
+    std::cout << job.id() << std::endl;
+    if (job.eta_seconds() > 0 && !args.watch) {
+      std::cerr << "estimated time: " << FormatSeconds(job.eta_seconds())
+                << "\n";
+    }
+  }
+  if (!args.watch) return kExitOk;
+  return StreamEvents(c, job.id(), json);
+}
+
+int Watch(const Connection& c, const std::string& id, bool json) {
+  return StreamEvents(c, id, json);
+}
+
+int Get(const Connection& c, const std::string& id, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  pb::GetJobRequest request;
+  request.set_id(id);
+  pb::Job job;
+  grpc::Status s = stub->GetJob(ctx.get(), request, &job);
+  if (!s.ok()) return Fail(s, "get " + id);
+  std::cout << (json ? ToJsonLine(job) + "\n" : DescribeJob(job));
+  return kExitOk;
+}
+
+int List(const Connection& c, const std::string& state, int limit, bool json) {
+  pb::ListJobsRequest request;
+  if (!state.empty()) {
+    pb::JobState filter;
+    std::string upper = state;
+    std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
+    if (!pb::JobState_Parse(upper, &filter)) {
+      std::cerr << "mgclient: unknown state " << state << "\n";
+      return kExitUsage;
+    }
+    request.set_state_filter(filter);
+  }
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  int printed = 0;
+  do {
+    request.set_page_size(limit > 0 ? std::min(limit - printed, 500) : 200);
+    auto ctx = c.Context(true);
+    pb::ListJobsResponse reply;
+    grpc::Status s = stub->ListJobs(ctx.get(), request, &reply);
+    if (!s.ok()) return Fail(s, "list");
+    for (const pb::Job& job : reply.jobs()) {
+      if (json) {
+        std::cout << ToJsonLine(job) << "\n";
+      } else {
+        std::cout << job.id() << "  " << pb::JobState_Name(job.state())
+                  << "  " << pb::Method_Name(job.options().method()) << "  "
+                  << job.num_images() << " images  " << job.label() << "\n";
+      }
+      ++printed;
+    }
+    request.set_page_token(reply.next_page_token());
+  } while (!request.page_token().empty() && (limit <= 0 || printed < limit));
+  return kExitOk;
+}
+
+int Cancel(const Connection& c, const std::string& id, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  pb::CancelJobRequest request;
+  request.set_id(id);
+  pb::Job job;
+  grpc::Status s = stub->CancelJob(ctx.get(), request, &job);
+  if (!s.ok()) return Fail(s, "cancel " + id);
+  if (json) {
+    std::cout << ToJsonLine(job) << "\n";
+  } else {
+    std::cout << id << " " << pb::JobState_Name(job.state())
+              << (job.state() == pb::RUNNING ? " (stops at its next step)" : "")
+              << "\n";
+  }
+  return kExitOk;
+}
+
+int Download(const Connection& c, const std::string& id,
+             const std::string& dir, bool final_only, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(false);
+  pb::DownloadResultsRequest request;
+  request.set_id(id);
+  request.set_final_only(final_only);
+  auto reader = stub->DownloadResults(ctx.get(), request);
+  pb::FileChunk chunk;
+  std::ofstream out;
+  std::string current;
+  int files = 0;
+  int64_t bytes = 0;
+  while (reader->Read(&chunk)) {
+    fs::path rel(chunk.name());
+    bool safe = !rel.empty() && rel.is_relative();
+    for (const auto& part : rel) safe &= part != "..";
+    if (!safe) {
+      std::cerr << "mgclient: refusing unsafe path " << chunk.name() << "\n";
+      ctx->TryCancel();
+      reader->Finish();
+      return kExitError;
+    }
+    if (chunk.name() != current) {
+      out.close();
+      fs::path target = fs::path(dir) / rel;
+      fs::create_directories(target.parent_path());
+      out.open(target, std::ios::binary | std::ios::trunc);
+      if (!out) {
+        std::cerr << "mgclient: cannot write " << target << "\n";
+        ctx->TryCancel();
+        reader->Finish();
+        return kExitError;
+      }
+      current = chunk.name();
+      ++files;
+    }
+    out.write(chunk.data().data(), static_cast<std::streamsize>(chunk.data().size()));
+    bytes += static_cast<int64_t>(chunk.data().size());
+  }
+  out.close();
+  grpc::Status s = reader->Finish();
+  if (!s.ok()) return Fail(s, "download " + id);
+  if (json) {
+    std::cout << "{\"id\":\"" << id << "\",\"files\":" << files
+              << ",\"bytes\":" << bytes << "}\n";
+  } else {
+    std::cerr << "wrote " << files << " files (" << bytes << " bytes) to "
+              << dir << "\n";
+  }
+  return kExitOk;
+}
+
+int Delete(const Connection& c, const std::string& id) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  pb::DeleteJobRequest request;
+  request.set_id(id);
+  pb::DeleteJobResponse reply;
+  grpc::Status s = stub->DeleteJob(ctx.get(), request, &reply);
+  if (!s.ok()) return Fail(s, "delete " + id);
+  return kExitOk;
+}
+
+int DeleteTenant(const Connection& c, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  pb::DeleteTenantDataResponse reply;
+  grpc::Status s =
+      stub->DeleteTenantData(ctx.get(), pb::DeleteTenantDataRequest(), &reply);
+  if (!s.ok()) return Fail(s, "delete-all");
+  if (json) {
+    std::cout << ToJsonLine(reply) << "\n";
+  } else {
+    std::cout << "deleted " << reply.jobs_deleted() << " job(s)\n";
+  }
+  return kExitOk;
+}
+
+int Health(const Connection& c, const std::string& service, bool json) {
+  auto stub = grpc::health::v1::Health::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  grpc::health::v1::HealthCheckResponse reply;
+  grpc::Status s = stub->Check(ctx.get(), request, &reply);
+  if (!s.ok()) return Fail(s, "health");
+  if (json) {
+    std::cout << ToJsonLine(reply) << "\n";
+  } else {
+    std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(
+                     reply.status())
+              << "\n";
+  }
+  return reply.status() == grpc::health::v1::HealthCheckResponse::SERVING
+             ? kExitOk
+             : kExitError;
+}
+
+}  // namespace mg::client

@@ -1,0 +1,142 @@
+#include "client/output.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+namespace mg::client {
+
+std::string ToJsonLine(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = true;
+  std::string out;
+  if (!google::protobuf::util::MessageToJsonString(message, &out, options)
+           .ok()) {
+    return "{}";
+  }
+  return out;
+}
+
+std::string FormatSeconds(double seconds) {
+  if (!(seconds >= 0)) return "?";
+  long s = static_cast<long>(seconds + 0.5);
+  char buf[32];
+  if (s >= 3600) {
+    std::snprintf(buf, sizeof(buf), "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  } else if (s >= 60) {
+    std::snprintf(buf, sizeof(buf), "%ldm%02lds", s / 60, s % 60);
+  } else {
+    std::snprintf(buf, sizeof(buf), "%lds", s);
+  }
+  return buf;
+}
+
+std::string DescribeJob(const pb::Job& job) {
+  std::ostringstream o;
+  o << "id: " << job.id() << "\n"
+    << "state: " << pb::JobState_Name(job.state()) << "\n"
+    << "method: " << pb::Method_Name(job.options().method()) << "\n"
+    << "images: " << job.num_images() << (job.raw_photos() ? " (raw)" : "")
+    << "\n"
+    << "attempts: " << job.attempts() << "\n";
+  if (!job.label().empty()) o << "label: " << job.label() << "\n";
+  if (job.state() == pb::QUEUED) {
+    o << "queue_position: " << job.queue_position() << "\n";
+  }
+  if (job.eta_seconds() > 0) {
+    o << "eta: " << FormatSeconds(job.eta_seconds()) << "\n";
+  }
+  if (job.from_cache()) o << "from_cache: true\n";
+  if (!job.error().empty()) o << "error: " << job.error() << "\n";
+  return o.str();
+}
+
+namespace {
+
+std::string Losses(const pb::JobEvent& e) {
+  std::ostringstream o;
+  for (const char* term : {"total", "mse", "vgg"}) {
+    auto it = e.losses().find(term);
+    if (it != e.losses().end()) {
+      char buf[48];
+      std::snprintf(buf, sizeof(buf), " %s=%.4g", term, it->second);
+      o << buf;
+    }
+  }
+  return o.str();
+}
+
+std::string Plain(const pb::JobEvent& e) {
+  std::ostringstream o;
+  o << e.job_id() << " ";
+  switch (e.kind()) {
+    case pb::STATE:
+      o << pb::JobState_Name(e.state());
+      if (!e.message().empty()) o << ": " << e.message();
+      if (e.eta_seconds() > 0) o << " (eta " << FormatSeconds(e.eta_seconds()) << ")";
+      break;
+    case pb::WARNING:
+      o << "warning: " << e.message();
+      break;
+    case pb::SUMMARY:
+      o << "summary " << e.summary_json();
+      break;
+    default:
+      o << e.stage();
+      if (!e.start().empty()) o << " " << e.start();
+      if (e.resolution() > 0) o << " @" << e.resolution();
+      if (e.iteration() > 0) o << " it " << e.iteration() << "/" << e.budget();
+      o << Losses(e);
+      if (e.eta_seconds() > 0) o << " eta " << FormatSeconds(e.eta_seconds());
+  }
+  return o.str();
+}
+
+}  // namespace
+
+void EventPrinter::Print(const pb::JobEvent& e) {
+  if (json_) {
+    std::cout << ToJsonLine(e) << std::endl;
+    return;
+  }
+  bool step = e.kind() == pb::PROGRESS && e.iteration() > 0;
+  if (tty_ && step) {
+    const int width = 30;
+    double frac = e.budget() > 0
+                      ? std::min(1.0, static_cast<double>(e.iteration()) /
+                                          e.budget())
+                      : 0;
+    int filled = static_cast<int>(frac * width);
+    std::cerr << "\r\033[K[" << std::string(filled, '#')
+              << std::string(width - filled, '.') << "] " << e.stage() << " "
+              << e.start() << " " << e.iteration() << "/" << e.budget()
+              << Losses(e);
+    if (e.eta_seconds() > 0) std::cerr << " eta " << FormatSeconds(e.eta_seconds());
+    std::cerr << std::flush;
+    bar_open_ = true;
+    return;
+  }
+  if (step) {  // piped: at most one progress line a second, plus the last
+    auto now = std::chrono::steady_clock::now();
+    if (now - last_plain_ < std::chrono::seconds(1) &&
+        e.iteration() != e.budget()) {
+      return;
+    }
+    last_plain_ = now;
+  }
+  Finish();
+  std::cerr << Plain(e) << std::endl;
+}
+
+void EventPrinter::Finish() {
+  if (bar_open_) {
+    std::cerr << "\n";
+    bar_open_ = false;
+  }
+}
+
+}  // namespace mg::client

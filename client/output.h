@@ -1,0 +1,33 @@
+// How mgclient prints: JSON lines for scripts, a progress bar on a
+// terminal, plain lines otherwise.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+#include "materialgan/v1/materialgan.pb.h"
+
+namespace mg::client {
+
+namespace pb = ::materialgan::v1;
+
+// One-line JSON with proto field names and enum names ("state":"QUEUED").
+std::string ToJsonLine(const google::protobuf::Message& message);
+std::string DescribeJob(const pb::Job& job);  // "key: value" lines
+std::string FormatSeconds(double seconds);    // "1h02m", "3m05s", "12s"
+
+// Renders watch events: JSON lines on stdout with --json; otherwise a
+// redrawn bar on a terminal (stderr) or throttled plain lines.
+class EventPrinter {
+ public:
+  EventPrinter(bool json, bool tty) : json_(json), tty_(tty) {}
+  void Print(const pb::JobEvent& event);
+  void Finish();  // ends the bar's line
+
+ private:
+  bool json_, tty_;
+  bool bar_open_ = false;
+  std::chrono::steady_clock::time_point last_plain_{};
+};
+
+}  // namespace mg::client

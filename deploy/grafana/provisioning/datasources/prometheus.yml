@@ -1,0 +1,11 @@
+# Grafana data source for the compose stack: the "prometheus" service of
+# deploy/compose.yaml. The dashboard refers to it by uid.
+apiVersion: 1
+datasources:
+  - name: Prometheus
+    type: prometheus
+    uid: prometheus
+    access: proxy
+    url: http://prometheus:9090
+    isDefault: true
+    editable: false

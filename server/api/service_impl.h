@@ -1,0 +1,78 @@
+// The materialgan.v1.MaterialGan service: authenticates each call, scopes
+// it to the caller's tenant and delegates job work to the Scheduler.
+#pragma once
+
+#include <string>
+
+#include "materialgan/v1/materialgan.grpc.pb.h"
+#include "server/api/auth.h"
+#include "server/config.h"
+#include "server/events/event_hub.h"
+#include "server/jobs/scheduler.h"
+#include "server/metrics/service_metrics.h"
+#include "server/store/job_store.h"
+
+namespace mg::server {
+
+struct ServiceDeps {
+  const ServerConfig* config;
+  JobStore* store;
+  EventHub* hub;
+  ServiceMetrics* metrics;
+  Scheduler* scheduler;
+  const TokenAuth* auth;
+  bool has_model;
+};
+
+class MaterialGanService final : public pb::MaterialGan::Service {
+ public:
+  explicit MaterialGanService(const ServiceDeps& deps) : d_(deps) {}
+
+  grpc::Status SubmitJob(grpc::ServerContext* ctx,
+                         grpc::ServerReader<pb::SubmitJobRequest>* reader,
+                         pb::Job* reply) override;
+  grpc::Status WatchJob(grpc::ServerContext* ctx,
+                        const pb::WatchJobRequest* request,
+                        grpc::ServerWriter<pb::JobEvent>* writer) override;
+  grpc::Status GetJob(grpc::ServerContext* ctx,
+                      const pb::GetJobRequest* request,
+                      pb::Job* reply) override;
+  grpc::Status ListJobs(grpc::ServerContext* ctx,
+                        const pb::ListJobsRequest* request,
+                        pb::ListJobsResponse* reply) override;
+  grpc::Status CancelJob(grpc::ServerContext* ctx,
+                         const pb::CancelJobRequest* request,
+                         pb::Job* reply) override;
+  grpc::Status DownloadResults(
+      grpc::ServerContext* ctx, const pb::DownloadResultsRequest* request,
+      grpc::ServerWriter<pb::FileChunk>* writer) override;
+  grpc::Status DeleteJob(grpc::ServerContext* ctx,
+                         const pb::DeleteJobRequest* request,
+                         pb::DeleteJobResponse* reply) override;
+  grpc::Status DeleteTenantData(grpc::ServerContext* ctx,
+                                const pb::DeleteTenantDataRequest* request,
+                                pb::DeleteTenantDataResponse* reply) override;
+
+ private:
+  // Authenticates, runs `body(tenant)` and counts the call by method and
+  // final code.
+  template <typename Body>
+  grpc::Status Handle(const char* method, grpc::ServerContext* ctx,
+                      Body&& body);
+  StatusOr<JobRecord> OwnedJob(const std::string& tenant,
+                               const std::string& id);
+  Status Submit(grpc::ServerContext* ctx,
+                grpc::ServerReader<pb::SubmitJobRequest>* reader,
+                const std::string& tenant, pb::Job* reply);
+  Status ValidateRegisteredCapture(const std::string& dir, int num_images);
+  Status Watch(grpc::ServerContext* ctx, const JobRecord& record,
+               grpc::ServerWriter<pb::JobEvent>* writer);
+  Status Download(grpc::ServerContext* ctx, const JobRecord& record,
+                  bool final_only, grpc::ServerWriter<pb::FileChunk>* writer);
+
+  ServiceDeps d_;
+};
+
+std::string NewJobId();
+
+}  // namespace mg::server

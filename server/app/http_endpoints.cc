@@ -1,0 +1,58 @@
+#include "server/app/http_endpoints.h"
+
+#include <httplib.h>
+
+namespace mg::server {
+
+HttpEndpoints::HttpEndpoints(std::function<std::string()> metrics,
+                             const std::atomic<bool>* ready)
+    : metrics_(std::move(metrics)),
+      ready_(ready),
+      http_(std::make_unique<httplib::Server>()) {}
+
+HttpEndpoints::~HttpEndpoints() { Stop(); }
+
+Status HttpEndpoints::Start(const std::string& listen) {
+  size_t colon = listen.rfind(':');
+  if (colon == std::string::npos) {
+    return InvalidArgumentError("--metrics-listen must be HOST:PORT or off, "
+                                "got " + listen);
+  }
+  std::string host = listen.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[') {
+    host = host.substr(1, host.size() - 2);
+  }
+  int port = 0;
+  try {
+    port = std::stoi(listen.substr(colon + 1));
+  } catch (const std::exception&) {
+    return InvalidArgumentError("--metrics-listen port is not a number: " +
+                                listen);
+  }
+  http_->Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+    res.set_content(metrics_(), "text/plain; version=0.0.4; charset=utf-8");
+  });
+  http_->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content("ok\n", "text/plain");
+  });
+  http_->Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
+    bool ready = ready_->load();
+    res.status = ready ? 200 : 503;
+    res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
+  });
+  if (!http_->bind_to_port(host.c_str(), port)) {
+    return Status(StatusCode::kUnavailable,
+                  "cannot listen for HTTP on " + listen);
+  }
+  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  return OkStatus();
+}
+
+void HttpEndpoints::Stop() {
+  if (thread_.joinable()) {
+    http_->stop();
+    thread_.join();
+  }
+}
+
+}  // namespace mg::server

@@ -1,0 +1,228 @@
+#include "server/app/server_app.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <condition_variable>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "core/engine/model.h"
+#include "core/engine/threads.h"
+#include "server/api/auth.h"
+#include "server/api/service_impl.h"
+#include "server/app/http_endpoints.h"
+#include "server/app/logging.h"
+#include "server/events/event_hub.h"
+#include "server/jobs/eta.h"
+#include "server/jobs/job_runner.h"
+#include "server/jobs/scheduler.h"
+#include "server/metrics/service_metrics.h"
+#include "server/store/sqlite_job_store.h"
+#include "server/util/clock.h"
+#include "server/util/files.h"
+
+namespace mg::server {
+
+namespace {
+
+constexpr int kMaxMessageBytes = 8 << 20;  // chunks are 1 MiB
+constexpr char kServiceName[] = "materialgan.v1.MaterialGan";
+
+StatusOr<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return InvalidArgumentError("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(
+    const ServerConfig& c) {
+  if (c.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions ssl;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  MG_ASSIGN_OR_RETURN(pair.cert_chain, ReadFile(c.tls_cert));
+  MG_ASSIGN_OR_RETURN(pair.private_key, ReadFile(c.tls_key));
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  return grpc::SslServerCredentials(ssl);
+}
+
+// Deletes finished jobs past the retention period, once a minute.
+class RetentionSweeper {
+ public:
+  RetentionSweeper(double hours, JobStore* store, Scheduler* scheduler)
+      : hours_(hours), store_(store), scheduler_(scheduler) {
+    if (hours_ > 0) thread_ = std::thread([this] { Loop(); });
+  }
+  ~RetentionSweeper() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stop_) {
+      lock.unlock();
+      JobQuery q;
+      q.states = {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED};
+      q.finished_before_ms = NowUnixMs() - static_cast<int64_t>(hours_ * 3.6e6);
+      if (auto expired = store_->List(q); expired.ok()) {
+        for (const JobRecord& r : *expired) {
+          spdlog::info("job {}: past retention, deleting", r.job.id());
+          scheduler_->Delete(r.job.id());
+        }
+      }
+      lock.lock();
+      cv_.wait_for(lock, std::chrono::seconds(60), [this] { return stop_; });
+    }
+  }
+
+  double hours_;
+  JobStore* store_;
+  Scheduler* scheduler_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+void BlockShutdownSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+int RunServer(const ServerConfig& config) {
+  SetupLogging(config.log_json);
+  for (const std::string& dir :
+       {config.data_dir, config.data_dir + "/jobs", config.data_dir + "/cache"}) {
+    if (Status s = MakeDirs(dir); !s.ok()) {
+      spdlog::critical("{}", s.message());
+      return 1;
+    }
+  }
+
+  TokenAuth auth;
+  if (!config.tokens_file.empty()) {
+    auto loaded = TokenAuth::FromFile(config.tokens_file);
+    if (!loaded.ok()) {
+      spdlog::critical("{}", loaded.status().message());
+      return 1;
+    }
+    auth = std::move(loaded).value();
+    spdlog::info("authentication on: {} token(s) from {}", auth.num_tokens(),
+                 config.tokens_file);
+  } else if (!IsLoopbackAddress(config.listen)) {
+    spdlog::warn(
+        "no --tokens file: anyone who can reach {} can submit and read jobs "
+        "(authentication is off)",
+        config.listen);
+  }
+
+  std::unique_ptr<Model> model;
+  if (!config.model.empty()) {
+    auto loaded = LoadModel(config.model);
+    if (!loaded.ok()) {
+      spdlog::critical("cannot load model {}: {}", config.model,
+                       loaded.status().ToString());
+      return 1;
+    }
+    model = std::make_unique<Model>(std::move(loaded).value());
+    spdlog::info("model {} (generator sha256 {})", config.model,
+                 model->generator_sha256);
+  } else {
+    spdlog::info("no --model: only method perpixel is available");
+  }
+  SetEngineThreads(config.threads_per_worker);
+
+  auto opened = SqliteJobStore::Open(config.data_dir + "/jobs.db");
+  if (!opened.ok()) {
+    spdlog::critical("{}", opened.status().message());
+    return 1;
+  }
+  std::unique_ptr<JobStore> store = std::move(opened).value();
+  ServiceMetrics metrics(config.version);
+  EventHub hub;
+  EtaEstimator eta;
+  JobRunner runner(config.data_dir, model.get());
+  Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner);
+  if (Status s = scheduler.Recover(); !s.ok()) {
+    spdlog::critical("recovering jobs: {}", s.ToString());
+    return 1;
+  }
+
+  ServiceDeps deps{&config, store.get(), &hub,  &metrics,
+                   &scheduler, &auth,     model != nullptr};
+  MaterialGanService service(deps);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  auto creds = Credentials(config);
+  if (!creds.ok()) {
+    spdlog::critical("TLS: {}", creds.status().message());
+    return 1;
+  }
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config.listen, *creds, &port);
+  builder.SetMaxReceiveMessageSize(kMaxMessageBytes);
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::critical("cannot listen on {}", config.listen);
+    return 1;
+  }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(kServiceName, true);
+  health->SetServingStatus(true);
+
+  std::atomic<bool> ready{false};
+  std::unique_ptr<HttpEndpoints> http;
+  if (config.metrics_listen != "off") {
+    http = std::make_unique<HttpEndpoints>(
+        [&metrics] { return metrics.registry().Serialize(); }, &ready);
+    if (Status s = http->Start(config.metrics_listen); !s.ok()) {
+      spdlog::critical("{}", s.message());
+      return 1;
+    }
+  }
+  scheduler.Start();
+  RetentionSweeper retention(config.retention_hours, store.get(), &scheduler);
+  ready = true;
+  spdlog::info("mgserver {} listening on {} (port {}), metrics on {}, data {}",
+               config.version, config.listen, port, config.metrics_listen,
+               config.data_dir);
+
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  int sig = 0;
+  sigwait(&set, &sig);
+  spdlog::info("signal {}: shutting down", sig);
+
+  ready = false;
+  health->SetServingStatus(kServiceName, false);
+  health->SetServingStatus(false);
+  scheduler.Shutdown();
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  if (http) http->Stop();
+  spdlog::info("stopped");
+  return 0;
+}
+
+}  // namespace mg::server

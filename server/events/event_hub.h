@@ -1,0 +1,69 @@
+// Per-job event history with fan-out to watchers. Publishing never waits on
+// a watcher: each subscription has its own bounded queue, and a watcher too
+// slow to keep up loses old PROGRESS events (never state changes).
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "materialgan/v1/materialgan.pb.h"
+
+namespace mg::server {
+
+namespace pb = ::materialgan::v1;
+
+class Subscription {
+ public:
+  enum class Result { kEvent, kTimeout, kEnd };
+  // The next event (history first, then live). kEnd after the job's
+  // terminal event has been delivered.
+  Result Next(pb::JobEvent* event, std::chrono::milliseconds timeout);
+  int64_t dropped() const;
+
+ private:
+  friend class EventHub;
+  void Push(const pb::JobEvent& event);  // called with the hub's lock free
+  void Close();
+
+  static constexpr size_t kCapacity = 8192;  // > history bound
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<pb::JobEvent> queue_;
+  bool closed_ = false;
+  int64_t dropped_ = 0;
+};
+
+class EventHub {
+ public:
+  // Stamps seq and time, appends to the job's history and fans out. A
+  // terminal STATE event closes the job's stream.
+  void Publish(const std::string& job_id, pb::JobEvent event);
+  // Subscribes to a job the hub knows; null when it has no history (the
+  // caller then answers from the job store).
+  std::shared_ptr<Subscription> Subscribe(const std::string& job_id);
+  bool Knows(const std::string& job_id) const;
+  // Drops a job's history (deletion, retention).
+  void Forget(const std::string& job_id);
+
+ private:
+  // History bound: every non-PROGRESS event plus the newest PROGRESS ones.
+  static constexpr size_t kMaxHistory = 4096;
+  struct Stream {
+    std::deque<pb::JobEvent> history;
+    std::vector<std::weak_ptr<Subscription>> watchers;
+    int64_t next_seq = 1;
+    bool closed = false;
+  };
+  mutable std::mutex mu_;
+  std::map<std::string, Stream> streams_;
+};
+
+bool IsTerminal(pb::JobState state);
+
+}  // namespace mg::server

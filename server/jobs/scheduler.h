@@ -1,0 +1,93 @@
+// The job lifecycle: accepts jobs into the durable store, runs them on a
+// worker pool, and owns every state transition (QUEUED -> RUNNING ->
+// SUCCEEDED | FAILED | CANCELLED), its event and its metrics.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/config.h"
+#include "server/events/event_hub.h"
+#include "server/jobs/eta.h"
+#include "server/jobs/job_runner.h"
+#include "server/metrics/service_metrics.h"
+#include "server/store/job_store.h"
+
+namespace mg::server {
+
+class Scheduler {
+ public:
+  Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
+            ServiceMetrics* metrics, EtaEstimator* eta,
+            const JobRunner* runner);
+  ~Scheduler();
+
+  // Start-up: interrupted runs go back to QUEUED (they resume from their
+  // checkpoint), queued jobs are re-enqueued in submission order, and
+  // uploads or folders without a committed record are removed.
+  Status Recover();
+  void Start();
+  // Stops accepting, lets running jobs finish for the grace period, then
+  // interrupts them; interrupted jobs stay QUEUED in the store for the next
+  // start.
+  void Shutdown();
+
+  // RESOURCE_EXHAUSTED when the queue or the tenant's quota has no room for
+  // a job of `incoming_bytes`; UNAVAILABLE while shutting down.
+  Status CheckCapacity(const std::string& tenant, int64_t incoming_bytes);
+  // Commits `record` (QUEUED, or SUCCEEDED for a cache hit) and enqueues it.
+  Status Accept(JobRecord* record);
+  // Every state: queued jobs end at once, running ones at their next step,
+  // finished ones are returned unchanged.
+  StatusOr<JobRecord> Cancel(const std::string& id);
+  // Cancels if needed and removes the record and every file of the job.
+  Status Delete(const std::string& id);
+
+  // Fills the live fields of a stored job (queue position, ETA).
+  void Decorate(pb::Job* job);
+  bool accepting() const;
+
+ private:
+  struct RunningJob {
+    CancelToken token;
+    bool user_cancelled = false;  // vs. interrupted by shutdown
+    bool deleted = false;
+    std::atomic<double> eta_seconds{-1};  // latest whole-job estimate
+  };
+
+  void WorkerLoop();
+  void Execute(const std::string& id, const std::shared_ptr<RunningJob>& run);
+  void PublishState(const JobRecord& record, const std::string& message,
+                    double eta_seconds);
+  void RefreshGauges();
+  void RemoveJobFiles(const std::string& id);
+  double QueuedEtaLocked(const std::string& id, int* position) const;
+  int64_t CountQueued() const;
+
+  const ServerConfig config_;
+  JobStore* store_;
+  EventHub* hub_;
+  ServiceMetrics* metrics_;
+  EtaEstimator* eta_;
+  const JobRunner* runner_;
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;   // workers wait for jobs
+  std::condition_variable drain_cv_;  // shutdown waits for running jobs
+  std::deque<std::string> queue_;
+  std::map<std::string, pb::JobOptions> queued_options_;  // for ETAs
+  std::map<std::string, std::shared_ptr<RunningJob>> running_;
+  bool accepting_ = true;
+  bool draining_ = false;  // no new job starts
+  bool stopping_ = false;  // workers exit
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace mg::server

@@ -1,0 +1,302 @@
+#include "server/store/sqlite_job_store.h"
+
+#include <sqlite3.h>
+
+namespace mg::server {
+
+namespace {
+
+// Queryable columns are copies of fields of the serialized record; the blobs
+// are authoritative for everything else.
+constexpr char kSchema[] = R"sql(
+CREATE TABLE IF NOT EXISTS jobs (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  tenant TEXT NOT NULL,
+  state INTEGER NOT NULL,
+  finished_ms INTEGER NOT NULL DEFAULT 0,
+  idempotency_key TEXT NOT NULL DEFAULT '',
+  cache_key TEXT NOT NULL DEFAULT '',
+  stored_bytes INTEGER NOT NULL DEFAULT 0,
+  job BLOB NOT NULL,
+  raw_photos BLOB NOT NULL
+);
+CREATE INDEX IF NOT EXISTS jobs_tenant ON jobs (tenant, seq);
+CREATE INDEX IF NOT EXISTS jobs_state ON jobs (state, seq);
+CREATE INDEX IF NOT EXISTS jobs_cache ON jobs (tenant, cache_key, state);
+CREATE INDEX IF NOT EXISTS jobs_idem ON jobs (tenant, idempotency_key);
+)sql";
+
+constexpr char kColumns[] =
+    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos";
+
+class Statement {
+ public:
+  Statement(sqlite3* db, const std::string& sql) : db_(db) {
+    rc_ = sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt_, nullptr);
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Status status() const {
+    if (rc_ == SQLITE_OK) return OkStatus();
+    return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
+  }
+  void Bind(int index, int64_t v) { sqlite3_bind_int64(stmt_, index, v); }
+  void BindBlob(int index, const std::string& v) {
+    sqlite3_bind_blob(stmt_, index, v.data(), static_cast<int>(v.size()),
+                      SQLITE_TRANSIENT);
+  }
+  void BindText(int index, const std::string& v) {
+    sqlite3_bind_text(stmt_, index, v.data(), static_cast<int>(v.size()),
+                      SQLITE_TRANSIENT);
+  }
+  // SQLITE_ROW, SQLITE_DONE or an error code.
+  int Step() { return sqlite3_step(stmt_); }
+  Status StepDone() {
+    int rc = Step();
+    if (rc == SQLITE_DONE) return OkStatus();
+    if (rc == SQLITE_CONSTRAINT) {
+      return Status(StatusCode::kAlreadyExists,
+                    std::string("job store: ") + sqlite3_errmsg(db_));
+    }
+    return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
+  }
+  int64_t Int(int col) { return sqlite3_column_int64(stmt_, col); }
+  std::string Blob(int col) {
+    const void* data = sqlite3_column_blob(stmt_, col);
+    int n = sqlite3_column_bytes(stmt_, col);
+    return data ? std::string(static_cast<const char*>(data), n) : "";
+  }
+  sqlite3_stmt* get() { return stmt_; }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+Status ParseRow(Statement& st, JobRecord* r) {
+  r->seq = st.Int(0);
+  r->tenant = st.Blob(1);
+  r->idempotency_key = st.Blob(2);
+  r->cache_key = st.Blob(3);
+  r->stored_bytes = st.Int(4);
+  if (!r->job.ParseFromString(st.Blob(5)) ||
+      !r->raw_photos.ParseFromString(st.Blob(6))) {
+    return DataLossError("job store: unreadable record at seq " +
+                         std::to_string(r->seq));
+  }
+  return OkStatus();
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
+    const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
+                          SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    return InternalError("cannot open job store " + path + ": " + msg);
+  }
+  sqlite3_busy_timeout(db, 5000);
+  std::unique_ptr<SqliteJobStore> store(new SqliteJobStore(db));
+  MG_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL;"));
+  MG_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=FULL;"));
+  MG_RETURN_IF_ERROR(store->Exec(kSchema));
+  return store;
+}
+
+SqliteJobStore::~SqliteJobStore() { sqlite3_close(db_); }
+
+Status SqliteJobStore::Exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    return InternalError("job store: " + msg);
+  }
+  return OkStatus();
+}
+
+Status SqliteJobStore::Insert(JobRecord* record) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_,
+               "INSERT INTO jobs (id, tenant, state, finished_ms, "
+               "idempotency_key, cache_key, stored_bytes, job, raw_photos) "
+               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+  MG_RETURN_IF_ERROR(st.status());
+  st.BindText(1, record->job.id());
+  st.BindText(2, record->tenant);
+  st.Bind(3, static_cast<int64_t>(record->job.state()));
+  st.Bind(4, record->job.finished_unix_ms());
+  st.BindText(5, record->idempotency_key);
+  st.BindText(6, record->cache_key);
+  st.Bind(7, record->stored_bytes);
+  st.BindBlob(8, record->job.SerializeAsString());
+  st.BindBlob(9, record->raw_photos.SerializeAsString());
+  MG_RETURN_IF_ERROR(st.StepDone());
+  record->seq = sqlite3_last_insert_rowid(db_);
+  return OkStatus();
+}
+
+Status SqliteJobStore::Update(const JobRecord& record) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_,
+               "UPDATE jobs SET state = ?2, finished_ms = ?3, cache_key = ?4, "
+               "stored_bytes = ?5, job = ?6 WHERE id = ?1");
+  MG_RETURN_IF_ERROR(st.status());
+  st.BindText(1, record.job.id());
+  st.Bind(2, static_cast<int64_t>(record.job.state()));
+  st.Bind(3, record.job.finished_unix_ms());
+  st.BindText(4, record.cache_key);
+  st.Bind(5, record.stored_bytes);
+  st.BindBlob(6, record.job.SerializeAsString());
+  MG_RETURN_IF_ERROR(st.StepDone());
+  if (sqlite3_changes(db_) == 0) {
+    return NotFoundError("job " + record.job.id() + " not found");
+  }
+  return OkStatus();
+}
+
+StatusOr<std::vector<JobRecord>> SqliteJobStore::Query(
+    const std::string& sql, const std::vector<Arg>& args) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_, sql);
+  MG_RETURN_IF_ERROR(st.status());
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (const auto* v = std::get_if<int64_t>(&args[i])) {
+      st.Bind(static_cast<int>(i + 1), *v);
+    } else {
+      st.BindText(static_cast<int>(i + 1), std::get<std::string>(args[i]));
+    }
+  }
+  std::vector<JobRecord> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    JobRecord r;
+    MG_RETURN_IF_ERROR(ParseRow(st, &r));
+    out.push_back(std::move(r));
+  }
+  if (rc != SQLITE_DONE) {
+    return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
+  }
+  return out;
+}
+
+StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
+                                           const std::vector<Arg>& args) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_, sql);
+  MG_RETURN_IF_ERROR(st.status());
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (const auto* v = std::get_if<int64_t>(&args[i])) {
+      st.Bind(static_cast<int>(i + 1), *v);
+    } else {
+      st.BindText(static_cast<int>(i + 1), std::get<std::string>(args[i]));
+    }
+  }
+  if (st.Step() != SQLITE_ROW) {
+    return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
+  }
+  return st.Int(0);
+}
+
+StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
+  MG_ASSIGN_OR_RETURN(
+      std::vector<JobRecord> rows,
+      Query(std::string("SELECT ") + kColumns +
+                " FROM jobs WHERE id = ?1",
+            {id}));
+  if (rows.empty()) return NotFoundError("job " + id + " not found");
+  return std::move(rows.front());
+}
+
+StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
+  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs WHERE 1";
+  std::vector<Arg> args;
+  auto next = [&args] { return "?" + std::to_string(args.size()); };
+  if (!q.tenant.empty()) {
+    args.emplace_back(q.tenant);
+    sql += " AND tenant = " + next();
+  }
+  if (!q.states.empty()) {
+    sql += " AND state IN (";
+    for (size_t i = 0; i < q.states.size(); ++i) {
+      args.emplace_back(static_cast<int64_t>(q.states[i]));
+      sql += (i ? ", " : "") + next();
+    }
+    sql += ")";
+  }
+  if (q.before_seq > 0) {
+    args.emplace_back(q.before_seq);
+    sql += " AND seq < " + next();
+  }
+  if (q.finished_before_ms > 0) {
+    args.emplace_back(q.finished_before_ms);
+    sql += " AND finished_ms > 0 AND finished_ms < " + next();
+  }
+  sql += q.oldest_first ? " ORDER BY seq ASC" : " ORDER BY seq DESC";
+  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
+  return Query(sql, args);
+}
+
+Status SqliteJobStore::Delete(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_, "DELETE FROM jobs WHERE id = ?1");
+  MG_RETURN_IF_ERROR(st.status());
+  st.BindText(1, id);
+  return st.StepDone();
+}
+
+StatusOr<std::map<pb::JobState, int64_t>> SqliteJobStore::CountByState(
+    const std::string& tenant) {
+  std::map<pb::JobState, int64_t> out;
+  for (int s = pb::QUEUED; s <= pb::CANCELLED; ++s) {
+    std::vector<Arg> args = {static_cast<int64_t>(s)};
+    std::string sql = "SELECT COUNT(*) FROM jobs WHERE state = ?1";
+    if (!tenant.empty()) {
+      sql += " AND tenant = ?2";
+      args.emplace_back(tenant);
+    }
+    MG_ASSIGN_OR_RETURN(out[static_cast<pb::JobState>(s)], QueryInt(sql, args));
+  }
+  return out;
+}
+
+StatusOr<int64_t> SqliteJobStore::StoredBytes(const std::string& tenant) {
+  return QueryInt(
+      "SELECT COALESCE(SUM(stored_bytes), 0) FROM jobs WHERE tenant = ?1",
+      {tenant});
+}
+
+StatusOr<std::optional<JobRecord>> SqliteJobStore::FindByIdempotencyKey(
+    const std::string& tenant, const std::string& key) {
+  MG_ASSIGN_OR_RETURN(
+      std::vector<JobRecord> rows,
+      Query(std::string("SELECT ") + kColumns +
+                " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2 "
+                "ORDER BY seq LIMIT 1",
+            {tenant, key}));
+  if (rows.empty()) return std::optional<JobRecord>();
+  return std::optional<JobRecord>(std::move(rows.front()));
+}
+
+StatusOr<std::optional<JobRecord>> SqliteJobStore::FindSucceeded(
+    const std::string& tenant, const std::string& cache_key) {
+  MG_ASSIGN_OR_RETURN(
+      std::vector<JobRecord> rows,
+      Query(std::string("SELECT ") + kColumns +
+                " FROM jobs WHERE tenant = ?1 AND cache_key = ?2 AND "
+                "state = ?3 ORDER BY seq DESC LIMIT 1",
+            {tenant, cache_key, static_cast<int64_t>(pb::SUCCEEDED)}));
+  if (rows.empty()) return std::optional<JobRecord>();
+  return std::optional<JobRecord>(std::move(rows.front()));
+}
+
+}  // namespace mg::server

@@ -1,0 +1,117 @@
+// Runs the mgbench binary on a minimal matrix (16^2, iteration counts x0.02)
+// and checks bench.json: the schema the acceptance check reads, clocks that
+// only move forward, and finite errors in the range of [0,1] pixel values.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kBinary = std::string(MG_BINARY_DIR) + "/bench/mgbench";
+
+fs::path FreshDir(const std::string& name) {
+  auto dir = fs::temp_directory_path() / ("mg_test_bench_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+int RunBench(const std::string& args, const fs::path& out) {
+  const std::string cmd = kBinary + " " + args + " --threads 2 --out " +
+                          out.string() + " > " + (out / "log.txt").string() +
+                          " 2>&1";
+  return std::system(cmd.c_str());
+}
+
+json ReadJson(const fs::path& path) {
+  std::ifstream f(path);
+  return json::parse(f);
+}
+
+TEST(Mgbench, MinimalMatrixWritesAValidBenchJson) {
+  ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
+  const auto out = FreshDir("matrix");
+  ASSERT_EQ(RunBench("--quick --scale 0.02 --res 16 --snapshot-every 1 "
+                     "--scenes manifold-1,diffuse "
+                     "--configs public,adaptive,perpixel",
+                     out),
+            0)
+      << std::ifstream(out / "log.txt").rdbuf();
+  const json runs = ReadJson(out / "bench.json");
+  ASSERT_TRUE(runs.is_array());
+  ASSERT_EQ(runs.size(), 6u);  // 3 configs x 2 scenes
+  std::set<std::string> configs, scenes;
+  for (const auto& run : runs) {
+    SCOPED_TRACE(run.dump().substr(0, 200));
+    ASSERT_TRUE(run.at("config").is_string());
+    ASSERT_TRUE(run.at("scene").is_string());
+    EXPECT_EQ(run.at("status"), "ok");
+    configs.insert(run["config"].get<std::string>());
+    scenes.insert(run["scene"].get<std::string>());
+    const auto& points = run.at("points");
+    ASSERT_TRUE(points.is_array());
+    // public at x0.02: trial 2 steps of both starts + 20 main steps, one
+    // point per step plus the final one.
+    ASSERT_GE(points.size(), 3u);
+    double last_s = -1;
+    int last_it = -1;
+    for (const auto& p : points) {
+      const double s = p.at("seconds"), e = p.at("input_rmse"),
+                   h = p.at("heldout_rmse");
+      const int it = p.at("iteration");
+      EXPECT_GT(s, last_s);  // wall clock since the run started
+      EXPECT_GE(it, last_it);
+      EXPECT_TRUE(std::isfinite(e) && e >= 0 && e <= 1) << e;
+      EXPECT_TRUE(std::isfinite(h) && h >= 0 && h <= 1) << h;
+      last_s = s;
+      last_it = it;
+    }
+    // The last point is the returned maps, at the total step count.
+    EXPECT_EQ(points.back().at("iteration"), run.at("steps"));
+    EXPECT_TRUE(run.at("maps_finite").get<bool>());
+    EXPECT_TRUE(run.at("map_rmse").is_object());  // both scenes synthetic
+  }
+  EXPECT_EQ(configs, (std::set<std::string>{"public", "adaptive", "perpixel"}));
+  EXPECT_EQ(scenes, (std::set<std::string>{"manifold-1", "diffuse"}));
+  // Plots: one per scene and one per config.
+  EXPECT_TRUE(fs::exists(out / "plots" / "scene-diffuse.png"));
+  EXPECT_TRUE(fs::exists(out / "plots" / "config-public.png"));
+}
+
+TEST(Mgbench, StabilityStressEndsWithFiniteMapsOnly) {
+  ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
+  const auto out = FreshDir("stability");
+  ASSERT_EQ(RunBench("--stability --res 16 --scale 0.01", out), 0)
+      << std::ifstream(out / "log.txt").rdbuf();
+  const json s = ReadJson(out / "stability.json");
+  const auto& summary = s.at("summary");
+  EXPECT_EQ(summary.at("runs_ending_with_nonfinite_maps"), 0);
+  EXPECT_EQ(summary.at("runs").get<int>(), s.at("runs").size());
+  int events = 0;
+  for (const auto& r : s.at("runs"))
+    if (r.at("status") == "ok") events += r.at("nonfinite_events").get<int>();
+  EXPECT_EQ(summary.at("nonfinite_events").get<int>(), events);
+  EXPECT_TRUE(std::isfinite(
+      s.at("precision").at("relative_loss_difference").get<double>()));
+}
+
+TEST(Mgbench, RejectsUnknownConfigsByName) {
+  ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
+  const auto out = FreshDir("bad");
+  EXPECT_NE(RunBench("--quick --configs nosuch", out), 0);
+  std::ifstream log(out / "log.txt");
+  std::string text((std::istreambuf_iterator<char>(log)),
+                   std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("unknown config 'nosuch'"), std::string::npos) << text;
+}
+
+}  // namespace

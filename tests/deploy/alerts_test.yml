@@ -1,0 +1,130 @@
+# promtool test rules tests/deploy/alerts_test.yml: each alert fires on the
+# series it is meant for and stays silent on a healthy instance beside it.
+rule_files:
+  - ../../deploy/prometheus/alerts.yml
+evaluation_interval: 1m
+
+tests:
+  - interval: 1m
+    input_series:
+      - series: 'up{job="mgserve", instance="down:9464"}'
+        values: '0x10'
+      - series: 'up{job="mgserve", instance="ok:9464"}'
+        values: '1x10'
+    alert_rule_test:
+      - eval_time: 4m
+        alertname: MgServeDown
+        exp_alerts: []
+      - eval_time: 6m
+        alertname: MgServeDown
+        exp_alerts:
+          - exp_labels:
+              severity: critical
+              job: mgserve
+              instance: down:9464
+            exp_annotations:
+              summary: "mgserve down:9464 is not being scraped"
+              description: "Prometheus has failed to scrape /metrics on down:9464 for 5 minutes."
+
+  # 40 queued jobs for 20 minutes against 10: only the first is a backlog,
+  # and only once it has lasted the rule's 15 minutes.
+  - interval: 1m
+    input_series:
+      - series: 'mg_queue_depth{job="mgserve", instance="busy:9464"}'
+        values: '40x20'
+      - series: 'mg_queue_depth{job="mgserve", instance="ok:9464"}'
+        values: '10x20'
+      - series: 'mg_workers_busy{job="mgserve", instance="busy:9464"}'
+        values: '1x20'
+      - series: 'mg_workers_busy{job="mgserve", instance="ok:9464"}'
+        values: '1x20'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: MgServeQueueBacklog
+        exp_alerts: []
+      - eval_time: 16m
+        alertname: MgServeQueueBacklog
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: busy:9464
+            exp_annotations:
+              summary: "mgserve busy:9464 has a queue backlog"
+              description: "40 jobs have been queued for 15 minutes; add workers or replicas before the queue limit rejects submissions."
+      - eval_time: 16m
+        alertname: MgServeQueueStalled
+        exp_alerts: []
+
+  # Queued jobs and no busy worker on one instance; the other is working.
+  - interval: 1m
+    input_series:
+      - series: 'mg_queue_depth{job="mgserve", instance="stuck:9464"}'
+        values: '3x15'
+      - series: 'mg_workers_busy{job="mgserve", instance="stuck:9464"}'
+        values: '0x15'
+      - series: 'mg_queue_depth{job="mgserve", instance="ok:9464"}'
+        values: '3x15'
+      - series: 'mg_workers_busy{job="mgserve", instance="ok:9464"}'
+        values: '2x15'
+    alert_rule_test:
+      - eval_time: 12m
+        alertname: MgServeQueueStalled
+        exp_alerts:
+          - exp_labels:
+              severity: critical
+              instance: stuck:9464
+            exp_annotations:
+              summary: "mgserve stuck:9464 is not running queued jobs"
+              description: "Jobs have been queued for 10 minutes while no worker is busy."
+
+  # One job fails and one succeeds every minute on "flaky" (failure ratio
+  # 1/2); "ok" only succeeds; "rare" failed its single job (below the
+  # three-job minimum). Cancellations on "ok" must not count as failures.
+  - interval: 1m
+    input_series:
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="flaky:9464", outcome="failed"}'
+        values: '0+1x30'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="flaky:9464", outcome="succeeded"}'
+        values: '0+1x30'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="ok:9464", outcome="failed"}'
+        values: '0x30'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="ok:9464", outcome="succeeded"}'
+        values: '0+1x30'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="ok:9464", outcome="cancelled"}'
+        values: '0+5x30'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="rare:9464", outcome="failed"}'
+        values: '0 1x29'
+      - series: 'mg_jobs_finished_total{job="mgserve", instance="rare:9464", outcome="succeeded"}'
+        values: '0x30'
+    alert_rule_test:
+      - eval_time: 25m
+        alertname: MgServeJobFailureRate
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: flaky:9464
+            exp_annotations:
+              summary: "mgserve flaky:9464 fails many jobs"
+              description: "50% of the jobs finished in the last hour failed."
+
+  # Three non-finite events at minute 5 on one instance, none on the other;
+  # the 15-minute window forgets them by minute 21.
+  - interval: 1m
+    input_series:
+      - series: 'mg_nonfinite_events_total{job="mgserve", instance="unstable:9464"}'
+        values: '0x4 3x20'
+      - series: 'mg_nonfinite_events_total{job="mgserve", instance="ok:9464"}'
+        values: '0x25'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: MgServeNonFiniteEvents
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: unstable:9464
+            exp_annotations:
+              summary: "mgserve unstable:9464 hit non-finite optimiser values"
+              description: "3 non-finite events (NaN or Inf losses or gradients) in the last 15 minutes."
+      - eval_time: 21m
+        alertname: MgServeNonFiniteEvents
+        exp_alerts: []

@@ -1,0 +1,68 @@
+// The deployment files against the server contract (tests/deploy/contract.json)
+// and against each other; all static, no Docker engine or cluster involved.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "tests/deploy/deploy_test_util.h"
+
+namespace mg::deploy_test {
+namespace {
+
+void ExpectSuccess(const CommandResult& result) {
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+}
+
+TEST(DeployStatic, DockerfileInstallsThePackageListAndFollowsTheContract) {
+  ExpectSuccess(Check("dockerfile"));
+}
+
+TEST(DeployStatic, KubernetesManifestsAgreeWithTheServerAndImage) {
+  ExpectSuccess(Check("kubernetes"));
+}
+
+TEST(DeployStatic, ComposeWiresServerPrometheusAndGrafanaTogether) {
+  ExpectSuccess(Check("compose"));
+}
+
+TEST(DeployStatic, EveryQueryParsesAndNamesOnlyContractMetrics) {
+  ExpectSuccess(Check("promql"));
+}
+
+TEST(DeployStatic, PromtoolAcceptsTheScrapeConfig) {
+  ExpectSuccess(RunCommand({"promtool", "check", "config",
+                            SourcePath("deploy/prometheus/prometheus.yml")}));
+}
+
+TEST(DeployStatic, PromtoolAcceptsTheAlertRules) {
+  ExpectSuccess(RunCommand({"promtool", "check", "rules",
+                            SourcePath("deploy/prometheus/alerts.yml")}));
+}
+
+// Each alert fires on synthetic series built for it and not on a healthy
+// instance beside it (tests/deploy/alerts_test.yml).
+TEST(DeployStatic, AlertsFireOnlyOnTheirConditions) {
+  ExpectSuccess(RunCommand({"promtool", "test", "rules",
+                            SourcePath("tests/deploy/alerts_test.yml")}));
+}
+
+// The Dockerfile's runtime stage installs what runtime-packages.sh derives
+// from the built binaries. This very test binary links LibTorch, OpenCV and
+// the rest of mg_io, so its derived list must resolve every library to a
+// package, and each package must come from scripts/packages.txt's closure.
+TEST(DeployStatic, RuntimePackagesDeriveFromThePackageList) {
+  std::vector<std::string> binaries = {
+      std::filesystem::read_symlink("/proc/self/exe").string()};
+  for (const char* binary : {"server/mgserver", "client/mgclient"}) {
+    if (IsExecutable(BinaryPath(binary)))
+      binaries.push_back(BinaryPath(binary));
+  }
+  const CommandResult result = Check("runtime-packages", binaries);
+  ExpectSuccess(result);
+  EXPECT_NE(result.output.find("libtorch"), std::string::npos)
+      << "the engine's LibTorch package is missing from:\n"
+      << result.output;
+}
+
+}  // namespace
+}  // namespace mg::deploy_test

@@ -1,0 +1,172 @@
+// Every malformed submission gets the status code that says what to fix,
+// and mgclient maps it to its documented exit code.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "tests/service/harness.h"
+
+namespace mg::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kSize = 32;
+constexpr int kMaxImages = 4;
+constexpr int kMaxBytes = 200'000;   // a 32^2 capture is a few KB
+constexpr int kMaxPixels = 64 * 64;  // a 65x65 photo is over
+
+class BadInput : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = MakeTempDir("mg-bad-");
+    WriteSyntheticCapture(root_ + "/capture", 3, kSize);
+    server_ = new ServerProcess(
+        root_ + "/data",
+        {"--max-images", std::to_string(kMaxImages), "--max-upload-bytes",
+         std::to_string(kMaxBytes), "--max-pixels", std::to_string(kMaxPixels)});
+    ASSERT_TRUE(server_->Start()) << server_->log_path();
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    fs::remove_all(root_);
+  }
+  // Submits `files` as a registered per-pixel capture.
+  grpc::Status Submit(const std::map<std::string, std::string>& files,
+                      pb::JobOptions options = PerPixel(5, kSize)) {
+    auto stub = server_->Stub();
+    pb::SubmitHeader header;
+    *header.mutable_options() = options;
+    pb::Job job;
+    return SubmitFiles(stub.get(), header, files, &job);
+  }
+  static std::map<std::string, std::string> Good() {
+    return ReadFolder(root_ + "/capture");
+  }
+  static inline std::string root_;
+  static inline ServerProcess* server_ = nullptr;
+};
+
+TEST_F(BadInput, GoodCaptureIsAccepted) {
+  EXPECT_TRUE(Submit(Good()).ok());
+}
+
+TEST_F(BadInput, CorruptImage) {
+  auto files = Good();
+  files["01.png"] = "this is not a png at all";
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("01.png"), std::string::npos)
+      << s.error_message();
+}
+
+TEST_F(BadInput, TruncatedPngBody) {
+  auto files = Good();
+  files["01.png"].resize(files["01.png"].size() / 2);  // header intact
+  EXPECT_EQ(Submit(files).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(BadInput, ZeroImages) {
+  auto files = Good();
+  for (const char* n : {"00.png", "01.png", "02.png"}) files.erase(n);
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("no images"), std::string::npos);
+}
+
+TEST_F(BadInput, TooManyImages) {
+  auto files = Good();
+  for (int i = 3; i <= kMaxImages; ++i) {
+    files["0" + std::to_string(i) + ".png"] = files["00.png"];
+  }
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("--max-images"), std::string::npos);
+}
+
+TEST_F(BadInput, MismatchedSizes) {
+  WriteSyntheticCapture(root_ + "/other", 3, kSize * 2);
+  auto files = Good();
+  files["02.png"] = ReadFolder(root_ + "/other")["02.png"];
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("same size"), std::string::npos);
+}
+
+TEST_F(BadInput, TooManyPixels) {
+  WriteSyntheticCapture(root_ + "/big", 3, 65);
+  grpc::Status s = Submit(ReadFolder(root_ + "/big"));
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("--max-pixels"), std::string::npos);
+}
+
+TEST_F(BadInput, OversizedUploadRejectedBeforeData) {
+  auto files = Good();
+  // Declared size alone is over the limit: rejected on the header.
+  files["00.png"] += std::string(kMaxBytes, '\0');
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(s.error_message().find("--max-upload-bytes"), std::string::npos);
+}
+
+TEST_F(BadInput, MissingCalibration) {
+  auto files = Good();
+  files.erase("light_pos.txt");
+  grpc::Status s = Submit(files);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("light_pos.txt"), std::string::npos);
+}
+
+TEST_F(BadInput, CalibrationRowsDoNotMatchImages) {
+  auto files = Good();
+  files["camera_pos.txt"] = "0,0,17\n";  // one camera for three photos
+  EXPECT_EQ(Submit(files).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(BadInput, MaterialGanWithoutModel) {
+  pb::JobOptions o;
+  o.set_method(pb::MATERIALGAN);
+  EXPECT_EQ(Submit(Good(), o).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
+}
+
+TEST_F(BadInput, ImpossibleOptions) {
+  pb::JobOptions o = PerPixel(5, 48);  // not a power of two
+  EXPECT_EQ(Submit(Good(), o).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(BadInput, ChunkBeyondDeclaredSize) {
+  auto stub = server_->Stub();
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(5, kSize);
+  auto files = Good();
+  for (const auto& [name, bytes] : files) {
+    pb::FileInfo* f = header.add_files();
+    f->set_name(name);
+    // Declares one byte less than it sends for 00.png.
+    f->set_size(static_cast<int64_t>(bytes.size()) - (name == "00.png"));
+  }
+  pb::Job job;
+  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(BadInput, ClientExitCodes) {
+  fs::create_directories(root_ + "/broken");
+  for (const auto& [name, bytes] : Good()) {
+    std::ofstream(root_ + "/broken/" + name, std::ios::binary)
+        << (name == "00.png" ? std::string("garbage") : bytes);
+  }
+  ClientResult r = RunClient({"--server", server_->address(), "submit",
+                              root_ + "/broken", "--method", "perpixel"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;  // rejected
+  EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
+  EXPECT_EQ(RunClient({"--server", server_->address(), "get", "nope"})
+                .exit_code,
+            6);
+  EXPECT_EQ(RunClient({"--server", server_->address(), "bogus"}).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mg::testing

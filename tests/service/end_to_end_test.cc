@@ -1,0 +1,173 @@
+// A perpixel job end to end through the real mgclient: submit --watch
+// --json, get --json, download; plus several concurrent submissions and a
+// late watcher through the generated stubs.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "tests/service/harness.h"
+
+namespace mg::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// 5 views of 32^2 at a 32^2 working size: a few engine steps take
+// milliseconds, so each job finishes in well under a second.
+constexpr int kViews = 5, kSize = 32, kIterations = 5;
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = MakeTempDir("mg-e2e-");
+    capture_ = root_ + "/capture";
+    WriteSyntheticCapture(capture_, kViews, kSize);
+    server_ = new ServerProcess(root_ + "/data", {"--workers", "2"});
+    ASSERT_TRUE(server_->Start()) << "see " << server_->log_path();
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    fs::remove_all(root_);
+  }
+  static std::vector<std::string> Args(std::vector<std::string> rest) {
+    std::vector<std::string> a = {"--server", server_->address()};
+    a.insert(a.end(), rest.begin(), rest.end());
+    return a;
+  }
+  static inline std::string root_, capture_;
+  static inline ServerProcess* server_ = nullptr;
+};
+
+TEST_F(EndToEnd, ClientSubmitWatchGetDownload) {
+  ClientResult r = RunClient(Args({"submit", capture_, "--method", "perpixel",
+                                   "--iterations", std::to_string(kIterations),
+                                   "--resolution", std::to_string(kSize),
+                                   "--watch", "--json"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err << "\nserver log: " << server_->log_path();
+
+  std::istringstream lines(r.out);
+  std::string line;
+  ASSERT_TRUE(std::getline(lines, line));
+  json first = json::parse(line);
+  const std::string id = first.at("id");
+  EXPECT_EQ(first.at("state"), "QUEUED");
+  std::vector<json> events;
+  while (std::getline(lines, line)) events.push_back(json::parse(line));
+  ASSERT_GE(events.size(), 3u);  // QUEUED, RUNNING, ..., SUCCEEDED
+  // The first event is the acceptance and already carries an ETA.
+  EXPECT_EQ(events.front().at("state"), "QUEUED");
+  EXPECT_GT(events.front().at("eta_seconds").get<double>(), 0);
+  EXPECT_EQ(events.back().at("kind"), "STATE");
+  EXPECT_EQ(events.back().at("state"), "SUCCEEDED");
+  int steps = 0;
+  for (const json& e : events) {
+    if (e.at("kind") == "PROGRESS" && e.at("iteration").get<int>() > 0) {
+      ++steps;
+      EXPECT_TRUE(e.at("losses").contains("total")) << e.dump();
+    }
+  }
+  EXPECT_GE(steps, kIterations);
+
+  ClientResult got = RunClient(Args({"get", id, "--json"}));
+  ASSERT_EQ(got.exit_code, 0) << got.err;
+  EXPECT_EQ(json::parse(got.out).at("state"), "SUCCEEDED");
+
+  const std::string out = root_ + "/download";
+  ClientResult dl = RunClient(Args({"download", id, out}));
+  ASSERT_EQ(dl.exit_code, 0) << dl.err;
+  for (const char* map : {"dif.png", "nom.png", "rgh.png", "spe.png"}) {
+    EXPECT_GT(fs::file_size(fs::path(out) / map), 0u) << map;
+  }
+}
+
+TEST_F(EndToEnd, ConcurrentSubmissionsAllSucceed) {
+  const int kJobs = 4;
+  std::map<std::string, std::string> files = ReadFolder(capture_);
+  std::vector<std::string> ids(kJobs);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kJobs; ++i) {
+    threads.emplace_back([&, i] {
+      auto stub = server_->Stub();
+      pb::SubmitHeader header;
+      // Distinct seeds keep the result cache out of this test.
+      *header.mutable_options() = PerPixel(kIterations, kSize);
+      header.mutable_options()->set_seed(100 + i);
+      pb::Job job;
+      grpc::Status s = SubmitFiles(stub.get(), header, files, &job);
+      EXPECT_TRUE(s.ok()) << s.error_message();
+      ids[i] = job.id();
+    });
+  }
+  for (auto& t : threads) t.join();
+  std::set<std::string> unique(ids.begin(), ids.end());
+  EXPECT_EQ(unique.size(), static_cast<size_t>(kJobs));
+  auto stub = server_->Stub();
+  for (const std::string& id : ids) {
+    pb::Job job;
+    EXPECT_TRUE(WaitForState(stub.get(), id, pb::SUCCEEDED, 60, &job))
+        << id << " is " << pb::JobState_Name(job.state()) << " " << job.error();
+  }
+}
+
+TEST_F(EndToEnd, LateWatcherGetsHistoryThenEnd) {
+  auto stub = server_->Stub();
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(kIterations, kSize);
+  header.mutable_options()->set_seed(7);
+  pb::Job job;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, ReadFolder(capture_), &job).ok());
+  ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));
+
+  // Two watchers joining after the end both see the whole history, in order.
+  for (int watcher = 0; watcher < 2; ++watcher) {
+    auto ctx = Context();
+    pb::WatchJobRequest req;
+    req.set_id(job.id());
+    auto reader = stub->WatchJob(ctx.get(), req);
+    std::vector<pb::JobEvent> events;
+    pb::JobEvent e;
+    while (reader->Read(&e)) events.push_back(e);
+    ASSERT_TRUE(reader->Finish().ok());
+    ASSERT_GE(events.size(), 3u);
+    for (size_t i = 0; i < events.size(); ++i) {
+      EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
+    }
+    EXPECT_EQ(events.front().state(), pb::QUEUED);
+    EXPECT_GT(events.front().eta_seconds(), 0);
+    EXPECT_EQ(events.back().state(), pb::SUCCEEDED);
+    EXPECT_EQ(events[events.size() - 2].kind(), pb::SUMMARY);
+  }
+}
+
+TEST_F(EndToEnd, IdenticalSubmissionIsAnsweredFromCache) {
+  auto stub = server_->Stub();
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(kIterations, kSize);
+  header.mutable_options()->set_seed(4242);
+  auto files = ReadFolder(capture_);
+  pb::Job first, second;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &first).ok());
+  ASSERT_TRUE(WaitForState(stub.get(), first.id(), pb::SUCCEEDED, 60));
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &second).ok());
+  EXPECT_NE(second.id(), first.id());
+  EXPECT_EQ(second.state(), pb::SUCCEEDED);
+  EXPECT_TRUE(second.from_cache());
+}
+
+TEST_F(EndToEnd, HealthCommand) {
+  EXPECT_EQ(RunClient(Args({"health"})).exit_code, 0);
+  // Nothing listens on a fresh port: exit code 3 (unavailable).
+  ClientResult down = RunClient({"--server",
+                                 "127.0.0.1:" + std::to_string(FreePort()),
+                                 "--timeout", "2", "health"});
+  EXPECT_EQ(down.exit_code, 3) << down.err;
+}
+
+}  // namespace
+}  // namespace mg::testing

@@ -1,0 +1,73 @@
+// Test harness for the service: starts the real mgserver on a free loopback
+// port with a temporary data dir, runs the real mgclient, writes tiny
+// synthetic captures.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+#include <sys/types.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "materialgan/v1/materialgan.grpc.pb.h"
+
+namespace mg::testing {
+
+namespace pb = ::materialgan::v1;
+
+int FreePort();
+std::string MakeTempDir(const std::string& prefix);
+
+class ServerProcess {
+ public:
+  // `args` are appended to --listen/--data/--metrics-listen.
+  ServerProcess(std::string data_dir, std::vector<std::string> args = {});
+  ~ServerProcess();  // SIGKILLs a server still running
+
+  // Starts and waits until the health service reports SERVING.
+  bool Start();
+  void Kill9();
+  int Terminate();  // SIGTERM, returns the exit status
+
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  int metrics_port() const { return metrics_port_; }
+  const std::string& data_dir() const { return data_dir_; }
+  const std::string& log_path() const { return log_; }
+  std::unique_ptr<pb::MaterialGan::Stub> Stub() const;
+
+ private:
+  std::string data_dir_, log_;
+  std::vector<std::string> args_;
+  int port_ = 0, metrics_port_ = 0;
+  pid_t pid_ = -1;
+};
+
+struct ClientResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+ClientResult RunClient(const std::vector<std::string>& args,
+                       const std::map<std::string, std::string>& env = {});
+
+// A registered capture: n PNG photos of size x size (smooth random colours
+// seeded by `seed`) + camera_pos/light_pos/image_size/light_power.txt.
+void WriteSyntheticCapture(const std::string& dir, int n, int size,
+                           int seed = 1);
+
+// Client-streams `files` (name -> bytes) with `header`; returns the status.
+grpc::Status SubmitFiles(pb::MaterialGan::Stub* stub, pb::SubmitHeader header,
+                         const std::map<std::string, std::string>& files,
+                         pb::Job* job, const std::string& token = "");
+// Reads every file of a capture folder into name -> bytes.
+std::map<std::string, std::string> ReadFolder(const std::string& dir);
+pb::JobOptions PerPixel(int iterations, int resolution);
+
+// Polls GetJob until `pred` holds or `seconds` pass.
+bool WaitForState(pb::MaterialGan::Stub* stub, const std::string& id,
+                  pb::JobState state, double seconds, pb::Job* last = nullptr,
+                  const std::string& token = "");
+std::unique_ptr<grpc::ClientContext> Context(const std::string& token = "");
+
+}  // namespace mg::testing

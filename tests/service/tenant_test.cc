@@ -1,0 +1,82 @@
+// Bearer tokens: each token is a tenant; tenants never see or act on each
+// other's jobs; unknown or missing tokens are UNAUTHENTICATED.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "tests/service/harness.h"
+
+namespace mg::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Tenants, IsolationAndAuthentication) {
+  const std::string root = MakeTempDir("mg-tenant-");
+  WriteSyntheticCapture(root + "/capture", 3, 32);
+  std::ofstream(root + "/tokens") << "# token tenant\n"
+                                     "alice-token alice\n"
+                                     "bob-token bob\n";
+  ServerProcess server(root + "/data", {"--tokens", root + "/tokens"});
+  ASSERT_TRUE(server.Start()) << server.log_path();
+  auto stub = server.Stub();
+
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(5, 32);
+  pb::Job job;
+  auto files = ReadFolder(root + "/capture");
+  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job, "wrong").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &job, "alice-token").ok());
+
+  {
+    auto ctx = Context("bob-token");
+    pb::GetJobRequest req;
+    req.set_id(job.id());
+    pb::Job seen;
+    EXPECT_EQ(stub->GetJob(ctx.get(), req, &seen).error_code(),
+              grpc::StatusCode::PERMISSION_DENIED);
+  }
+  {
+    auto ctx = Context("bob-token");
+    pb::CancelJobRequest req;
+    req.set_id(job.id());
+    pb::Job seen;
+    EXPECT_EQ(stub->CancelJob(ctx.get(), req, &seen).error_code(),
+              grpc::StatusCode::PERMISSION_DENIED);
+  }
+  {
+    auto ctx = Context("bob-token");
+    pb::ListJobsResponse list;
+    ASSERT_TRUE(stub->ListJobs(ctx.get(), {}, &list).ok());
+    EXPECT_EQ(list.jobs_size(), 0);
+  }
+  {
+    auto ctx = Context("alice-token");
+    pb::ListJobsResponse list;
+    ASSERT_TRUE(stub->ListJobs(ctx.get(), {}, &list).ok());
+    ASSERT_EQ(list.jobs_size(), 1);
+    EXPECT_EQ(list.jobs(0).id(), job.id());
+  }
+  // The client reads the token from MG_TOKEN; another tenant's exits 5.
+  ClientResult bob = RunClient({"--server", server.address(), "get", job.id()},
+                               {{"MG_TOKEN", "bob-token"}});
+  EXPECT_EQ(bob.exit_code, 5) << bob.err;
+  ClientResult alice = RunClient(
+      {"--server", server.address(), "--token", "alice-token", "get", job.id()});
+  EXPECT_EQ(alice.exit_code, 0) << alice.err;
+
+  // Bob deleting his data leaves Alice's job alone.
+  ClientResult purge = RunClient({"--server", server.address(), "--token",
+                                  "bob-token", "delete-all", "--yes"});
+  EXPECT_EQ(purge.exit_code, 0) << purge.err;
+  EXPECT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60, nullptr,
+                           "alice-token"));
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace mg::testing
