@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
   app.add_option("--phase-steps", o.phase_steps, "K of the alternation");
   app.add_option("--vgg-weight", o.vgg_weight, "lambda of the VGG term");
   app.add_option("--trial-iterations", o.trial_iterations, "start trials");
+  app.add_option("--vgg-views", o.vgg_views,
+                 "views sampled per step for the VGG term (0 = all)");
   app.add_option("--refine-iterations", o.refine_iterations, "per stage");
   app.add_flag("--polish", o.refine_at_working,
                "per-pixel polish at the working resolution");

@@ -39,14 +39,24 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   }
   const auto& w = phase == Phase::kNoise ? options_.weights_noise
                                          : options_.weights_wplus;
-  const int64_t views = targets_.size(0);
+  int64_t views = targets_.size(0);
+  torch::Tensor picked;  // [k] view indices, undefined = all
+  if (options_.vgg_views > 0 && options_.vgg_views < views) {
+    picked = torch::randperm(views, torch::kLong).narrow(0, 0,
+                                                         options_.vgg_views);
+    renders = renders.index_select(1, picked);
+    views = options_.vgg_views;
+  }
   auto features =
       vgg_->Extract(renders.reshape({batch * views, 3, renders.size(-2),
                                      renders.size(-1)}));
   auto sum = torch::zeros({batch}, t.mse.options());
   for (size_t j = 0; j < features.size(); ++j) {
+    auto target = picked.defined()
+                      ? target_features_[j].index_select(0, picked)
+                      : target_features_[j];
     auto f = features[j].view({batch, views, -1});
-    auto g = target_features_[j].view({1, views, -1});
+    auto g = target.view({1, views, -1});
     sum = sum + w[j] * w[j] * (f - g).pow(2).sum({1, 2});
   }
   t.vgg = sum / static_cast<double>(views * feature_count_);

@@ -20,6 +20,9 @@ struct ImageLossOptions {
   // Gradient leak below the renderer's black clamp, so pixels rendered
   // black still learn (0 = the public hard clamp).
   double black_leak = 0;
+  // Views sampled per evaluation for the VGG term (0 = all): an unbiased
+  // estimate of the full term at a fraction of VGG's cost.
+  int vgg_views = 0;
 };
 
 class ImageLoss {

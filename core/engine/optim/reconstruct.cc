@@ -162,6 +162,7 @@ StatusOr<torch::Tensor> RunMaterialGan(Job& job, const Model& model,
   lo.weights_wplus = o.vgg_layer_weights_w;
   lo.weights_noise = o.vgg_layer_weights_n;
   lo.black_leak = o.public_mode ? 0 : kBlackLeak;
+  lo.vgg_views = o.public_mode ? 0 : o.vgg_views;
   ImageLoss loss(targets, model.vgg, lo);
 
   InitMode mode = o.init;
@@ -321,6 +322,7 @@ std::string ReconstructOptions::ToJson() const {
       .Add("vgg_weight", vgg_weight)
       .Add("vgg_layer_weights_w", vgg_layer_weights_w)
       .Add("vgg_layer_weights_n", vgg_layer_weights_n)
+      .Add("vgg_views", vgg_views)
       .Add("trial_iterations", trial_iterations)
       .Add("working_resolution", working_resolution)
       .Add("refine_resolutions", refine_resolutions)

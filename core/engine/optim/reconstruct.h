@@ -39,6 +39,7 @@ struct ReconstructOptions {
   double vgg_weight = 0.1;       // lambda; VGG term dropped without weights
   std::vector<double> vgg_layer_weights_w = {1 / 14., 1 / 14., 4 / 14., 8 / 14.};
   std::vector<double> vgg_layer_weights_n = {8 / 19., 8 / 19., 2 / 19., 1 / 19.};
+  int vgg_views = 0;             // views per step for VGG (0 = all)
   int trial_iterations = 80;     // public/adaptive trials
   int working_resolution = 256;  // per-pixel working size; generator's own
   std::vector<int> refine_resolutions;  // e.g. {512, 1024}
