@@ -18,6 +18,8 @@ endif()
 option(MG_ENGINE_ONLY "Build only core/engine and the engine benchmarks" OFF)
 
 find_package(Torch REQUIRED)
+# -pthread everywhere (gRPC adds it): one flag set keeps the torch PCH valid.
+set(THREADS_PREFER_PTHREAD_FLAG ON)
 find_package(Threads REQUIRED)
 add_compile_options(-Wall -Wextra)
 

@@ -20,9 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr size_t kChunkBytes = 1 << 20;
-const std::set<std::string> kCalibration = {"camera_pos.txt", "light_pos.txt",
-                                            "image_size.txt",
-                                            "light_power.txt"};
+const std::set<std::string> kCalibration = {
+    "camera_pos.txt", "light_pos.txt", "image_size.txt", "light_power.txt"};
 
 bool IsImage(const fs::path& p) {
   std::string ext = p.extension().string();
@@ -31,12 +30,23 @@ bool IsImage(const fs::path& p) {
 }
 
 const char* StatusCodeName(grpc::StatusCode code) {
-  static const char* const kNames[] = {
-      "OK",        "CANCELLED",          "UNKNOWN",           "INVALID_ARGUMENT",
-      "DEADLINE_EXCEEDED", "NOT_FOUND",  "ALREADY_EXISTS",    "PERMISSION_DENIED",
-      "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION", "ABORTED", "OUT_OF_RANGE",
-      "UNIMPLEMENTED", "INTERNAL",       "UNAVAILABLE",       "DATA_LOSS",
-      "UNAUTHENTICATED"};
+  static const char* const kNames[] = {"OK",
+                                       "CANCELLED",
+                                       "UNKNOWN",
+                                       "INVALID_ARGUMENT",
+                                       "DEADLINE_EXCEEDED",
+                                       "NOT_FOUND",
+                                       "ALREADY_EXISTS",
+                                       "PERMISSION_DENIED",
+                                       "RESOURCE_EXHAUSTED",
+                                       "FAILED_PRECONDITION",
+                                       "ABORTED",
+                                       "OUT_OF_RANGE",
+                                       "UNIMPLEMENTED",
+                                       "INTERNAL",
+                                       "UNAVAILABLE",
+                                       "DATA_LOSS",
+                                       "UNAUTHENTICATED"};
   int i = static_cast<int>(code);
   return i >= 0 && i <= 16 ? kNames[i] : "UNKNOWN";
 }
@@ -91,9 +101,12 @@ int StreamEvents(const Connection& c, const std::string& id, bool json) {
   grpc::Status s = reader->Finish();
   if (!s.ok()) return Fail(s, "watch " + id);
   switch (last) {
-    case pb::SUCCEEDED: return kExitOk;
-    case pb::FAILED: return kExitJobFailed;
-    case pb::CANCELLED: return kExitJobCancelled;
+    case pb::SUCCEEDED:
+      return kExitOk;
+    case pb::FAILED:
+      return kExitJobFailed;
+    case pb::CANCELLED:
+      return kExitJobCancelled;
     default:
       std::cerr << "mgclient: watch of " << id << " ended before the job did\n";
       return kExitError;
@@ -212,8 +225,8 @@ int List(const Connection& c, const std::string& state, int limit, bool json) {
       if (json) {
         std::cout << ToJsonLine(job) << "\n";
       } else {
-        std::cout << job.id() << "  " << pb::JobState_Name(job.state())
-                  << "  " << pb::Method_Name(job.options().method()) << "  "
+        std::cout << job.id() << "  " << pb::JobState_Name(job.state()) << "  "
+                  << pb::Method_Name(job.options().method()) << "  "
                   << job.num_images() << " images  " << job.label() << "\n";
       }
       ++printed;
@@ -241,8 +254,8 @@ int Cancel(const Connection& c, const std::string& id, bool json) {
   return kExitOk;
 }
 
-int Download(const Connection& c, const std::string& id,
-             const std::string& dir, bool final_only, bool json) {
+int Download(const Connection& c, const std::string& id, const std::string& dir,
+             bool final_only, bool json) {
   auto stub = pb::MaterialGan::NewStub(c.channel());
   auto ctx = c.Context(false);
   pb::DownloadResultsRequest request;
@@ -278,7 +291,8 @@ int Download(const Connection& c, const std::string& id,
       current = chunk.name();
       ++files;
     }
-    out.write(chunk.data().data(), static_cast<std::streamsize>(chunk.data().size()));
+    out.write(chunk.data().data(),
+              static_cast<std::streamsize>(chunk.data().size()));
     bytes += static_cast<int64_t>(chunk.data().size());
   }
   out.close();

@@ -25,8 +25,8 @@ int Watch(const Connection& c, const std::string& id, bool json);
 int Get(const Connection& c, const std::string& id, bool json);
 int List(const Connection& c, const std::string& state, int limit, bool json);
 int Cancel(const Connection& c, const std::string& id, bool json);
-int Download(const Connection& c, const std::string& id,
-             const std::string& dir, bool final_only, bool json);
+int Download(const Connection& c, const std::string& id, const std::string& dir,
+             bool final_only, bool json);
 int Delete(const Connection& c, const std::string& id);
 int DeleteTenant(const Connection& c, bool json);
 int Health(const Connection& c, const std::string& service, bool json);

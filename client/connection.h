@@ -11,8 +11,8 @@ namespace mg::client {
 struct ConnectionOptions {
   std::string server = "127.0.0.1:50051";
   std::string token;
-  std::string tls_ca;  // PEM roots; enables TLS
-  bool tls = false;    // TLS with the system roots
+  std::string tls_ca;     // PEM roots; enables TLS
+  bool tls = false;       // TLS with the system roots
   double timeout_s = 30;  // unary calls; streams have no deadline
 };
 

@@ -26,18 +26,25 @@ constexpr const char* kExitCodeHelp =
 
 inline int ExitCodeFor(const grpc::Status& s) {
   switch (s.error_code()) {
-    case grpc::StatusCode::OK: return kExitOk;
+    case grpc::StatusCode::OK:
+      return kExitOk;
     case grpc::StatusCode::UNAVAILABLE:
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return kExitUnavailable;
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return kExitUnavailable;
     case grpc::StatusCode::INVALID_ARGUMENT:
     case grpc::StatusCode::FAILED_PRECONDITION:
     case grpc::StatusCode::OUT_OF_RANGE:
-    case grpc::StatusCode::ALREADY_EXISTS: return kExitRejected;
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return kExitRejected;
     case grpc::StatusCode::UNAUTHENTICATED:
-    case grpc::StatusCode::PERMISSION_DENIED: return kExitAuth;
-    case grpc::StatusCode::NOT_FOUND: return kExitNotFound;
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return kExitExhausted;
-    default: return kExitError;
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return kExitAuth;
+    case grpc::StatusCode::NOT_FOUND:
+      return kExitNotFound;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return kExitExhausted;
+    default:
+      return kExitError;
   }
 }
 

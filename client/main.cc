@@ -94,8 +94,8 @@ int main(int argc, char** argv) {
                      "only the final maps and summary.json");
   auto* del = app.add_subcommand("delete", "delete a job and its files");
   del->add_option("id", id)->required();
-  auto* purge = app.add_subcommand("delete-all",
-                                   "delete every job of your tenant");
+  auto* purge =
+      app.add_subcommand("delete-all", "delete every job of your tenant");
   bool yes = false;
   purge->add_flag("--yes", yes, "confirm")->required();
   auto* health = app.add_subcommand("health", "exit 0 when the server serves");

@@ -77,7 +77,8 @@ std::string Plain(const pb::JobEvent& e) {
     case pb::STATE:
       o << pb::JobState_Name(e.state());
       if (!e.message().empty()) o << ": " << e.message();
-      if (e.eta_seconds() > 0) o << " (eta " << FormatSeconds(e.eta_seconds()) << ")";
+      if (e.eta_seconds() > 0)
+        o << " (eta " << FormatSeconds(e.eta_seconds()) << ")";
       break;
     case pb::WARNING:
       o << "warning: " << e.message();
@@ -106,16 +107,17 @@ void EventPrinter::Print(const pb::JobEvent& e) {
   bool step = e.kind() == pb::PROGRESS && e.iteration() > 0;
   if (tty_ && step) {
     const int width = 30;
-    double frac = e.budget() > 0
-                      ? std::min(1.0, static_cast<double>(e.iteration()) /
-                                          e.budget())
-                      : 0;
+    double frac =
+        e.budget() > 0
+            ? std::min(1.0, static_cast<double>(e.iteration()) / e.budget())
+            : 0;
     int filled = static_cast<int>(frac * width);
     std::cerr << "\r\033[K[" << std::string(filled, '#')
               << std::string(width - filled, '.') << "] " << e.stage() << " "
               << e.start() << " " << e.iteration() << "/" << e.budget()
               << Losses(e);
-    if (e.eta_seconds() > 0) std::cerr << " eta " << FormatSeconds(e.eta_seconds());
+    if (e.eta_seconds() > 0)
+      std::cerr << " eta " << FormatSeconds(e.eta_seconds());
     std::cerr << std::flush;
     bar_open_ = true;
     return;

@@ -37,7 +37,8 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "threads-per-worker", c.threads_per_worker,
       "LibTorch threads per worker (0: hardware threads / workers)")
       ->check(CLI::Range(0, 1024));
-  Add(app, "queue-limit", c.queue_limit, "queued jobs before RESOURCE_EXHAUSTED")
+  Add(app, "queue-limit", c.queue_limit,
+      "queued jobs before RESOURCE_EXHAUSTED")
       ->check(CLI::Range(1, 1000000));
   Add(app, "max-images", c.max_images, "images per job")
       ->check(CLI::Range(1, 100000));

@@ -12,9 +12,9 @@ namespace mg::server {
 struct ServerConfig {
   std::string listen = "127.0.0.1:50051";
   std::string data_dir = "./mgserve-data";
-  std::string model;                          // empty: per-pixel only
+  std::string model;                              // empty: per-pixel only
   std::string metrics_listen = "127.0.0.1:9464";  // "off" disables
-  std::string tokens_file;                    // empty: no authentication
+  std::string tokens_file;                        // empty: no authentication
   int workers = 1;
   int threads_per_worker = 0;  // 0: hardware concurrency / workers
   int queue_limit = 64;        // queued jobs, all tenants
@@ -25,9 +25,9 @@ struct ServerConfig {
   std::string tls_cert, tls_key;
   bool log_json = false;
   // Beyond the shared contract:
-  int tenant_max_queued = 32;       // 0: no per-tenant limit
-  int64_t tenant_max_bytes = 0;     // stored input+output; 0: no limit
-  double shutdown_grace_s = 5;      // let running jobs finish on SIGTERM
+  int tenant_max_queued = 32;    // 0: no per-tenant limit
+  int64_t tenant_max_bytes = 0;  // stored input+output; 0: no limit
+  double shutdown_grace_s = 5;   // let running jobs finish on SIGTERM
   std::string version = "0.1.0";
 };
 

@@ -11,7 +11,7 @@ foreach(dir ${MG_TEST_DIRS})
       add_executable(test_${area} ${srcs})
       target_link_libraries(test_${area} PRIVATE mg_io GTest::gtest
                             GTest::gmock GTest::gtest_main)
-      if(TARGET mg_service)
+      if(TARGET mg_service AND area MATCHES "^(service|deploy)$")
         target_link_libraries(test_${area} PRIVATE mg_service)
       endif()
       target_precompile_headers(test_${area} REUSE_FROM mg_engine)

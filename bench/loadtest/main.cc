@@ -71,8 +71,8 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
             Stats* stats) {
   Clock::time_point t0 = Clock::now();
   pb::SubmitHeader header;
-  header.mutable_options()->set_method(c.method == "perpixel" ? pb::PERPIXEL
-                                                              : pb::MATERIALGAN);
+  header.mutable_options()->set_method(
+      c.method == "perpixel" ? pb::PERPIXEL : pb::MATERIALGAN);
   header.mutable_options()->set_iterations(c.iterations);
   header.mutable_options()->set_working_resolution(c.resolution);
   if (!c.allow_cache) header.mutable_options()->set_seed(seed);
@@ -145,7 +145,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", c.method)
       ->check(CLI::IsMember({"perpixel", "materialgan"}));
   app.add_option("--iterations", c.iterations)->capture_default_str();
-  app.add_option("--resolution", c.resolution, "working resolution (0: default)");
+  app.add_option("--resolution", c.resolution,
+                 "working resolution (0: default)");
   app.add_flag("--allow-cache", c.allow_cache,
                "identical submissions (cache hits) instead of distinct seeds");
   app.add_flag("--json", c.json, "one JSON report line");
@@ -154,10 +155,12 @@ int main(int argc, char** argv) {
   const auto files = ReadCapture(c.capture);
   Stats stats;
   std::atomic<uint64_t> seed{1};
-  auto channel = grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
+  auto channel =
+      grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
   Clock::time_point start = Clock::now();
   Clock::time_point stop =
-      start + std::chrono::milliseconds(static_cast<int64_t>(c.duration_s * 1000));
+      start +
+      std::chrono::milliseconds(static_cast<int64_t>(c.duration_s * 1000));
   std::vector<std::thread> clients;
   for (int i = 0; i < c.clients; ++i) {
     clients.emplace_back([&] {
@@ -173,7 +176,8 @@ int main(int argc, char** argv) {
   double throughput = stats.succeeded / elapsed;
   if (c.json) {
     std::cout << "{\"clients\":" << c.clients << ",\"seconds\":" << elapsed
-              << ",\"succeeded\":" << stats.succeeded << ",\"errors\":" << errors
+              << ",\"succeeded\":" << stats.succeeded
+              << ",\"errors\":" << errors
               << ",\"jobs_per_second\":" << throughput
               << ",\"accept_p50_s\":" << Percentile(stats.accept_s, 50)
               << ",\"accept_p99_s\":" << Percentile(stats.accept_s, 99)
@@ -190,7 +194,8 @@ int main(int argc, char** argv) {
               << "end-to-end latency p50 " << Percentile(stats.total_s, 50)
               << " s, p90 " << Percentile(stats.total_s, 90) << " s, p99 "
               << Percentile(stats.total_s, 99) << " s\n";
-    for (const auto& [k, n] : stats.errors) std::cout << "  " << k << ": " << n << "\n";
+    for (const auto& [k, n] : stats.errors)
+      std::cout << "  " << k << ": " << n << "\n";
   }
   return errors == 0 ? 0 : 1;
 }

@@ -89,6 +89,10 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
   ReconstructOptions o = config.options;
   o.holdout = scene.holdout;
   if (!config.vgg) o.vgg_weight = 0;
+  // Per-pixel fits work at the scene's size, like the generator's configs
+  // (the engine's default, 256, would upsample small scenes).
+  if (o.method == Method::kPerPixel)
+    o.working_resolution = static_cast<int>(scene.capture.resolution());
   rec.options_json = o.ToJson();
 
   ViewEvaluator evaluator(scene);

@@ -18,18 +18,18 @@ double Rmse(const torch::Tensor& a, const torch::Tensor& b) {
 
 double Ssim(const torch::Tensor& a, const torch::Tensor& b) {
   torch::NoGradGuard no_grad;
-  auto x = a.to(torch::kFloat64).cpu();
-  auto y = b.to(torch::kFloat64).cpu();
-  const int64_t c = x.size(1);
+  auto x = a.to(torch::kFloat32).cpu();
+  auto y = b.to(torch::kFloat32).cpu();
+  const int64_t n = x.size(0), c = x.size(1);
   const int64_t k = std::min<int64_t>(11, x.size(-1));
-  auto g = torch::arange(k, torch::kFloat64) - (k - 1) / 2.0;
+  auto g = torch::arange(k, torch::kFloat32) - (k - 1) / 2.0;
   g = torch::exp(-g.pow(2) / (2 * 1.5 * 1.5));
-  g = g / g.sum();
-  auto window =
-      (g.view({k, 1}) * g.view({1, k})).expand({c, 1, k, k}).contiguous();
+  g = (g / g.sum()).view({1, 1, 1, k});
+  // Separable Gaussian over every channel as its own image: [N*C,1,H,W].
   auto blur = [&](const torch::Tensor& t) {
-    const std::vector<int64_t> one = {1, 1}, none = {0, 0};
-    return torch::conv2d(t, window, torch::Tensor(), one, none, one, c);
+    auto u = t.reshape({n * c, 1, t.size(-2), t.size(-1)});
+    u = torch::conv2d(u, g);
+    return torch::conv2d(u, g.transpose(2, 3));
   };
   const double c1 = 1e-4, c2 = 9e-4;
   auto mx = blur(x), my = blur(y);
@@ -38,7 +38,7 @@ double Ssim(const torch::Tensor& a, const torch::Tensor& b) {
   auto sxy = blur(x * y) - mx * my;
   auto ssim = ((2 * mx * my + c1) * (2 * sxy + c2)) /
               ((mx * mx + my * my + c1) * (sxx + syy + c2));
-  return ssim.mean().item<double>();
+  return ssim.to(torch::kFloat64).mean().item<double>();
 }
 
 std::map<std::string, double> MapRmse(const torch::Tensor& maps,

@@ -2,10 +2,10 @@
 // each token to the tenant whose jobs it may see and act on.
 #pragma once
 
+#include <grpcpp/server_context.h>
+
 #include <map>
 #include <string>
-
-#include <grpcpp/server_context.h>
 
 #include "core/engine/status.h"
 

@@ -39,8 +39,7 @@ std::string NewJobId() {
 
 template <typename Body>
 grpc::Status MaterialGanService::Handle(const char* method,
-                                        grpc::ServerContext* ctx,
-                                        Body&& body) {
+                                        grpc::ServerContext* ctx, Body&& body) {
   Status s;
   StatusOr<std::string> tenant = d_.auth->Authenticate(*ctx);
   if (!tenant.ok()) {
@@ -96,9 +95,9 @@ Status MaterialGanService::ValidateRegisteredCapture(const std::string& dir,
     }
     Status decoded = ReadImageRgb(path).status();
     if (!decoded.ok()) {
-      return InvalidArgumentError(
-          "image " + fs::path(path).filename().string() +
-          " cannot be decoded: " + decoded.message());
+      return InvalidArgumentError("image " +
+                                  fs::path(path).filename().string() +
+                                  " cannot be decoded: " + decoded.message());
     }
   }
   return OkStatus();
@@ -191,7 +190,8 @@ Status MaterialGanService::Submit(
   MG_RETURN_IF_ERROR(DurableRename(staging, paths.input));
   cleanup.dir = paths.dir;  // until the record commits
 
-  MG_ASSIGN_OR_RETURN(auto cached, d_.store->FindSucceeded(tenant, r.cache_key));
+  MG_ASSIGN_OR_RETURN(auto cached,
+                      d_.store->FindSucceeded(tenant, r.cache_key));
   if (cached) {
     const std::string from =
         PathsFor(d_.config->data_dir, cached->job.id()).output;
@@ -326,23 +326,23 @@ grpc::Status MaterialGanService::CancelJob(grpc::ServerContext* ctx,
 grpc::Status MaterialGanService::DownloadResults(
     grpc::ServerContext* ctx, const pb::DownloadResultsRequest* request,
     grpc::ServerWriter<pb::FileChunk>* writer) {
-  return Handle("DownloadResults", ctx,
-                [&](const std::string& tenant) -> Status {
-                  MG_ASSIGN_OR_RETURN(JobRecord r,
-                                      OwnedJob(tenant, request->id()));
-                  return Download(ctx, r, request->final_only(), writer);
-                });
+  return Handle(
+      "DownloadResults", ctx, [&](const std::string& tenant) -> Status {
+        MG_ASSIGN_OR_RETURN(JobRecord r, OwnedJob(tenant, request->id()));
+        return Download(ctx, r, request->final_only(), writer);
+      });
 }
 
 Status MaterialGanService::Download(grpc::ServerContext* ctx,
                                     const JobRecord& record, bool final_only,
                                     grpc::ServerWriter<pb::FileChunk>* writer) {
   if (record.job.state() != pb::SUCCEEDED) {
-    return FailedPreconditionError(
-        "job " + record.job.id() + " is " + StateName(record.job.state()) +
-        "; results exist once it has SUCCEEDED");
+    return FailedPreconditionError("job " + record.job.id() + " is " +
+                                   StateName(record.job.state()) +
+                                   "; results exist once it has SUCCEEDED");
   }
-  const std::string root = PathsFor(d_.config->data_dir, record.job.id()).output;
+  const std::string root =
+      PathsFor(d_.config->data_dir, record.job.id()).output;
   std::vector<fs::path> files;
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(root, ec);
@@ -393,20 +393,18 @@ grpc::Status MaterialGanService::DeleteJob(grpc::ServerContext* ctx,
 grpc::Status MaterialGanService::DeleteTenantData(
     grpc::ServerContext* ctx, const pb::DeleteTenantDataRequest*,
     pb::DeleteTenantDataResponse* reply) {
-  return Handle("DeleteTenantData", ctx,
-                [&](const std::string& tenant) -> Status {
-                  JobQuery q;
-                  q.tenant = tenant;
-                  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows,
-                                      d_.store->List(q));
-                  for (const JobRecord& r : rows) {
-                    MG_RETURN_IF_ERROR(d_.scheduler->Delete(r.job.id()));
-                  }
-                  reply->set_jobs_deleted(static_cast<int>(rows.size()));
-                  spdlog::info("tenant {}: deleted {} job(s)", tenant,
-                               rows.size());
-                  return OkStatus();
-                });
+  return Handle(
+      "DeleteTenantData", ctx, [&](const std::string& tenant) -> Status {
+        JobQuery q;
+        q.tenant = tenant;
+        MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, d_.store->List(q));
+        for (const JobRecord& r : rows) {
+          MG_RETURN_IF_ERROR(d_.scheduler->Delete(r.job.id()));
+        }
+        reply->set_jobs_deleted(static_cast<int>(rows.size()));
+        spdlog::info("tenant {}: deleted {} job(s)", tenant, rows.size());
+        return OkStatus();
+      });
 }
 
 }  // namespace mg::server

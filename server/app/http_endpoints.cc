@@ -15,8 +15,10 @@ HttpEndpoints::~HttpEndpoints() { Stop(); }
 Status HttpEndpoints::Start(const std::string& listen) {
   size_t colon = listen.rfind(':');
   if (colon == std::string::npos) {
-    return InvalidArgumentError("--metrics-listen must be HOST:PORT or off, "
-                                "got " + listen);
+    return InvalidArgumentError(
+        "--metrics-listen must be HOST:PORT or off, "
+        "got " +
+        listen);
   }
   std::string host = listen.substr(0, colon);
   if (host.size() > 2 && host.front() == '[') {
@@ -29,17 +31,19 @@ Status HttpEndpoints::Start(const std::string& listen) {
     return InvalidArgumentError("--metrics-listen port is not a number: " +
                                 listen);
   }
-  http_->Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
-    res.set_content(metrics_(), "text/plain; version=0.0.4; charset=utf-8");
-  });
+  http_->Get(
+      "/metrics", [this](const httplib::Request&, httplib::Response& res) {
+        res.set_content(metrics_(), "text/plain; version=0.0.4; charset=utf-8");
+      });
   http_->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
     res.set_content("ok\n", "text/plain");
   });
-  http_->Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
-    bool ready = ready_->load();
-    res.status = ready ? 200 : 503;
-    res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
-  });
+  http_->Get("/readyz",
+             [this](const httplib::Request&, httplib::Response& res) {
+               bool ready = ready_->load();
+               res.status = ready ? 200 : 503;
+               res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
+             });
   if (!http_->bind_to_port(host.c_str(), port)) {
     return Status(StatusCode::kUnavailable,
                   "cannot listen for HTTP on " + listen);

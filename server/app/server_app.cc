@@ -109,8 +109,8 @@ void BlockShutdownSignals() {
 
 int RunServer(const ServerConfig& config) {
   SetupLogging(config.log_json);
-  for (const std::string& dir :
-       {config.data_dir, config.data_dir + "/jobs", config.data_dir + "/cache"}) {
+  for (const std::string& dir : {config.data_dir, config.data_dir + "/jobs",
+                                 config.data_dir + "/cache"}) {
     if (Status s = MakeDirs(dir); !s.ok()) {
       spdlog::critical("{}", s.message());
       return 1;
@@ -166,8 +166,8 @@ int RunServer(const ServerConfig& config) {
     return 1;
   }
 
-  ServiceDeps deps{&config, store.get(), &hub,  &metrics,
-                   &scheduler, &auth,     model != nullptr};
+  ServiceDeps deps{&config, store.get(),     &hub, &metrics, &scheduler,
+                   &auth,   model != nullptr};
   MaterialGanService service(deps);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

@@ -39,10 +39,9 @@ void Subscription::Push(const pb::JobEvent& event) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (queue_.size() >= kCapacity) {
-      auto it = std::find_if(queue_.begin(), queue_.end(),
-                             [](const pb::JobEvent& e) {
-                               return e.kind() == pb::PROGRESS;
-                             });
+      auto it = std::find_if(
+          queue_.begin(), queue_.end(),
+          [](const pb::JobEvent& e) { return e.kind() == pb::PROGRESS; });
       if (it != queue_.end()) {
         queue_.erase(it);
         ++dropped_;
@@ -79,10 +78,9 @@ void EventHub::Publish(const std::string& job_id, pb::JobEvent event) {
     if (s.history.size() > kMaxHistory) {
       // Keep the first event (it carries the first ETA); drop the oldest
       // PROGRESS after it.
-      auto it = std::find_if(s.history.begin() + 1, s.history.end(),
-                             [](const pb::JobEvent& e) {
-                               return e.kind() == pb::PROGRESS;
-                             });
+      auto it = std::find_if(
+          s.history.begin() + 1, s.history.end(),
+          [](const pb::JobEvent& e) { return e.kind() == pb::PROGRESS; });
       if (it != s.history.end()) s.history.erase(it);
     }
     for (auto it = s.watchers.begin(); it != s.watchers.end();) {

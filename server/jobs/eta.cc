@@ -44,21 +44,20 @@ double EtaEstimator::EstimateJobSeconds(const pb::JobOptions& in) const {
   double steps = o.iterations() > 0 ? o.iterations() : kAdaptiveSteps;
   double seconds;
   if (o.method() == pb::PERPIXEL) {
-    seconds = steps * StepSeconds256(pb::PERPIXEL) *
-              AreaFactor(r.working_resolution);
+    seconds =
+        steps * StepSeconds256(pb::PERPIXEL) * AreaFactor(r.working_resolution);
   } else {
     // Adaptive and paper modes run two starts (trials first when adaptive).
     bool two_starts = o.init() == pb::ADAPTIVE || o.init() == pb::PAPER ||
                       o.init() == pb::PUBLIC;
-    double gan_steps = steps * (o.init() == pb::PAPER ? 2 : 1) +
-                       (two_starts && o.init() != pb::PAPER
-                            ? 2.0 * r.trial_iterations
-                            : 0.0);
+    double gan_steps =
+        steps * (o.init() == pb::PAPER ? 2 : 1) +
+        (two_starts && o.init() != pb::PAPER ? 2.0 * r.trial_iterations : 0.0);
     seconds = gan_steps * StepSeconds256(pb::MATERIALGAN);
   }
   for (int res : r.refine_resolutions) {
-    seconds += r.refine_iterations * StepSeconds256(pb::PERPIXEL) *
-               AreaFactor(res);
+    seconds +=
+        r.refine_iterations * StepSeconds256(pb::PERPIXEL) * AreaFactor(res);
   }
   if (o.time_budget_s() > 0) seconds = std::min(seconds, o.time_budget_s());
   return seconds + kJobOverheadS;

@@ -19,10 +19,9 @@ Status ValidateJobOptions(const pb::JobOptions& o) {
                                 std::to_string(o.init()));
   }
   if (o.iterations() < 0 || o.iterations() > kMaxIterations) {
-    return InvalidArgumentError("options.iterations must be in [0, " +
-                                std::to_string(kMaxIterations) +
-                                "] (0 = adaptive), got " +
-                                std::to_string(o.iterations()));
+    return InvalidArgumentError(
+        "options.iterations must be in [0, " + std::to_string(kMaxIterations) +
+        "] (0 = adaptive), got " + std::to_string(o.iterations()));
   }
   if (o.max_iterations() < 0 || o.max_iterations() > kMaxIterations) {
     return InvalidArgumentError("options.max_iterations must be in [0, " +
@@ -39,14 +38,16 @@ Status ValidateJobOptions(const pb::JobOptions& o) {
        o.working_resolution() > kMaxResolution)) {
     return InvalidArgumentError(
         "options.working_resolution must be a power of two in [8, 8192], "
-        "got " + std::to_string(o.working_resolution()));
+        "got " +
+        std::to_string(o.working_resolution()));
   }
   int previous = 0;
   for (int r : o.refine_resolutions()) {
     if (!PowerOfTwo(r) || r <= previous || r > kMaxResolution) {
       return InvalidArgumentError(
           "options.refine_resolutions must be ascending powers of two up to "
-          "8192, got " + std::to_string(r));
+          "8192, got " +
+          std::to_string(r));
     }
     previous = r;
   }
@@ -69,16 +70,30 @@ bool NeedsModel(const pb::JobOptions& o) {
 ReconstructOptions ToReconstructOptions(const pb::JobOptions& in) {
   pb::JobOptions o = NormalizeJobOptions(in);
   ReconstructOptions r;
-  r.method = o.method() == pb::PERPIXEL ? Method::kPerPixel
-                                        : Method::kMaterialGan;
+  r.method =
+      o.method() == pb::PERPIXEL ? Method::kPerPixel : Method::kMaterialGan;
   switch (o.init()) {
-    case pb::PAPER: r.init = InitMode::kPaper; break;
-    case pb::PUBLIC: r.init = InitMode::kPublic; break;
-    case pb::MEAN: r.init = InitMode::kMean; break;
-    case pb::SPECULAR: r.init = InitMode::kSpecular; break;
-    case pb::RANDOM: r.init = InitMode::kRandom; break;
-    case pb::CONST: r.init = InitMode::kConst; break;
-    default: r.init = InitMode::kAdaptive; break;
+    case pb::PAPER:
+      r.init = InitMode::kPaper;
+      break;
+    case pb::PUBLIC:
+      r.init = InitMode::kPublic;
+      break;
+    case pb::MEAN:
+      r.init = InitMode::kMean;
+      break;
+    case pb::SPECULAR:
+      r.init = InitMode::kSpecular;
+      break;
+    case pb::RANDOM:
+      r.init = InitMode::kRandom;
+      break;
+    case pb::CONST:
+      r.init = InitMode::kConst;
+      break;
+    default:
+      r.init = InitMode::kAdaptive;
+      break;
   }
   r.iterations = o.iterations();
   if (o.iterations() > 0) {
@@ -103,8 +118,6 @@ std::string MethodName(pb::Method method) {
   return method == pb::PERPIXEL ? "perpixel" : "materialgan";
 }
 
-std::string StateName(pb::JobState state) {
-  return pb::JobState_Name(state);
-}
+std::string StateName(pb::JobState state) { return pb::JobState_Name(state); }
 
 }  // namespace mg::server

@@ -16,8 +16,8 @@ namespace mg::server {
 
 namespace fs = std::filesystem;
 
-Scheduler::Scheduler(const ServerConfig& config, JobStore* store,
-                     EventHub* hub, ServiceMetrics* metrics, EtaEstimator* eta,
+Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
+                     ServiceMetrics* metrics, EtaEstimator* eta,
                      const JobRunner* runner)
     : config_(config),
       store_(store),
@@ -84,9 +84,9 @@ void Scheduler::Shutdown() {
   if (!running_.empty()) {
     spdlog::info("shutdown: waiting up to {} s for {} running job(s)",
                  config_.shutdown_grace_s, running_.size());
-    drain_cv_.wait_for(
-        lock, std::chrono::duration<double>(config_.shutdown_grace_s),
-        [this] { return running_.empty(); });
+    drain_cv_.wait_for(lock,
+                       std::chrono::duration<double>(config_.shutdown_grace_s),
+                       [this] { return running_.empty(); });
   }
   stopping_ = true;
   for (auto& [id, run] : running_) {
@@ -117,9 +117,9 @@ Status Scheduler::CheckCapacity(const std::string& tenant,
                   "after the restart");
   }
   if (CountQueued() >= config_.queue_limit) {
-    return ResourceExhaustedError(
-        "queue is full (" + std::to_string(config_.queue_limit) +
-        " jobs waiting); retry later");
+    return ResourceExhaustedError("queue is full (" +
+                                  std::to_string(config_.queue_limit) +
+                                  " jobs waiting); retry later");
   }
   if (config_.tenant_max_queued > 0) {
     MG_ASSIGN_OR_RETURN(auto counts, store_->CountByState(tenant));
@@ -342,8 +342,8 @@ void Scheduler::Execute(const std::string& id,
                MethodName(NormalizeJobOptions(r.job.options()).method()),
                r.job.attempts(), r.tenant);
 
-  JobProgress progress(id, NormalizeJobOptions(r.job.options()).method(),
-                       hub_, metrics_, eta_, &run->eta_seconds);
+  JobProgress progress(id, NormalizeJobOptions(r.job.options()).method(), hub_,
+                       metrics_, eta_, &run->eta_seconds);
   auto t0 = std::chrono::steady_clock::now();
   StatusOr<JobRunResult> result = runner_->Run(r, &progress, &run->token);
   progress.Finish();

@@ -36,8 +36,8 @@ Histogram::Histogram(BucketBoundaries upper_bounds)
 
 void Histogram::Observe(double value) {
   // First bucket whose upper bound is >= value ("le" semantics).
-  size_t bucket = std::lower_bound(bounds_.begin(), bounds_.end(), value) -
-                  bounds_.begin();
+  size_t bucket =
+      std::lower_bound(bounds_.begin(), bounds_.end(), value) - bounds_.begin();
   std::lock_guard<std::mutex> lock(mu_);
   ++counts_[bucket];
   sum_ += value;
@@ -117,9 +117,12 @@ std::string EscapeHelp(const std::string& help) {
 
 const char* TypeName(MetricType type) {
   switch (type) {
-    case MetricType::kCounter: return "counter";
-    case MetricType::kGauge: return "gauge";
-    case MetricType::kHistogram: return "histogram";
+    case MetricType::kCounter:
+      return "counter";
+    case MetricType::kGauge:
+      return "gauge";
+    case MetricType::kHistogram:
+      return "histogram";
   }
   return "untyped";
 }
@@ -160,8 +163,8 @@ void Family<Histogram>::SerializeSamples(std::string* out) const {
     }
     *out += name() + "_bucket" + LabelText(labels, "le", "+Inf") + " " +
             std::to_string(s.count) + "\n";
-    *out += name() + "_sum" + LabelText(labels) + " " + FormatValue(s.sum) +
-            "\n";
+    *out +=
+        name() + "_sum" + LabelText(labels) + " " + FormatValue(s.sum) + "\n";
     *out += name() + "_count" + LabelText(labels) + " " +
             std::to_string(s.count) + "\n";
   }
@@ -171,11 +174,17 @@ namespace {
 template <typename T>
 MetricType TypeOf();
 template <>
-MetricType TypeOf<Counter>() { return MetricType::kCounter; }
+MetricType TypeOf<Counter>() {
+  return MetricType::kCounter;
+}
 template <>
-MetricType TypeOf<Gauge>() { return MetricType::kGauge; }
+MetricType TypeOf<Gauge>() {
+  return MetricType::kGauge;
+}
 template <>
-MetricType TypeOf<Histogram>() { return MetricType::kHistogram; }
+MetricType TypeOf<Histogram>() {
+  return MetricType::kHistogram;
+}
 }  // namespace
 
 template <typename T>

@@ -88,10 +88,10 @@ class Family : public FamilyBase {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = metrics_.find(labels);
     if (it == metrics_.end()) {
-      it = metrics_
-               .emplace(labels,
-                        std::make_unique<T>(std::forward<Args>(args)...))
-               .first;
+      it =
+          metrics_
+              .emplace(labels, std::make_unique<T>(std::forward<Args>(args)...))
+              .first;
     }
     return *it->second;
   }

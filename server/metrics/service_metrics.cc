@@ -5,21 +5,20 @@ namespace mg::server {
 namespace {
 
 // Jobs last from seconds (tiny per-pixel runs) to hours (MaterialGAN on CPU).
-const prom::BucketBoundaries kJobBuckets = {1,   5,    15,   30,   60,  120,
+const prom::BucketBoundaries kJobBuckets = {1,   5,   15,   30,   60,   120,
                                             300, 600, 1200, 1800, 3600, 7200};
 // One optimiser step: milliseconds (per-pixel) to seconds (GAN on CPU).
-const prom::BucketBoundaries kStepBuckets = {0.001, 0.005, 0.01, 0.025,
-                                             0.05,  0.1,   0.25, 0.5,
-                                             1,     2.5,   5,    10};
+const prom::BucketBoundaries kStepBuckets = {
+    0.001, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10};
 
 const char* const kStates[] = {"queued", "running", "succeeded", "failed",
                                "cancelled"};
 const char* const kOutcomes[] = {"succeeded", "failed", "cancelled"};
-const char* const kStages[] = {"decode", "register", "optimise", "trial",
-                               "refine", "write"};
-const char* const kMethods[] = {"SubmitJob",       "WatchJob",  "GetJob",
-                                "ListJobs",        "CancelJob", "DownloadResults",
-                                "DeleteJob",       "DeleteTenantData"};
+const char* const kStages[] = {"decode", "register", "optimise",
+                               "trial",  "refine",   "write"};
+const char* const kMethods[] = {
+    "SubmitJob", "WatchJob",        "GetJob",    "ListJobs",
+    "CancelJob", "DownloadResults", "DeleteJob", "DeleteTenantData"};
 
 }  // namespace
 
@@ -28,10 +27,11 @@ ServiceMetrics::ServiceMetrics(const std::string& version)
                 .Name("mg_jobs")
                 .Help("Jobs in the store by state.")
                 .Register(registry_)),
-      jobs_finished_(prom::BuildCounter()
-                         .Name("mg_jobs_finished_total")
-                         .Help("Jobs that reached a terminal state, by outcome.")
-                         .Register(registry_)),
+      jobs_finished_(
+          prom::BuildCounter()
+              .Name("mg_jobs_finished_total")
+              .Help("Jobs that reached a terminal state, by outcome.")
+              .Register(registry_)),
       queue_depth_(prom::BuildGauge()
                        .Name("mg_queue_depth")
                        .Help("Jobs waiting for a worker.")

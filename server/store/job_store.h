@@ -26,11 +26,11 @@ struct JobRecord {
 };
 
 struct JobQuery {
-  std::string tenant;              // empty: every tenant
+  std::string tenant;                // empty: every tenant
   std::vector<pb::JobState> states;  // empty: every state
-  int64_t before_seq = 0;          // > 0: only older jobs (paging)
-  int64_t finished_before_ms = 0;  // > 0: terminal jobs finished before
-  int limit = 0;                   // 0: no limit
+  int64_t before_seq = 0;            // > 0: only older jobs (paging)
+  int64_t finished_before_ms = 0;    // > 0: terminal jobs finished before
+  int limit = 0;                     // 0: no limit
   bool oldest_first = false;
 };
 

@@ -96,10 +96,10 @@ Status ParseRow(Statement& st, JobRecord* r) {
 StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
     const std::string& path) {
   sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
-                          SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
+  if (sqlite3_open_v2(
+          path.c_str(), &db,
+          SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+          nullptr) != SQLITE_OK) {
     std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
     sqlite3_close(db);
     return InternalError("cannot open job store " + path + ": " + msg);
@@ -210,8 +210,7 @@ StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
 StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
   MG_ASSIGN_OR_RETURN(
       std::vector<JobRecord> rows,
-      Query(std::string("SELECT ") + kColumns +
-                " FROM jobs WHERE id = ?1",
+      Query(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = ?1",
             {id}));
   if (rows.empty()) return NotFoundError("job " + id + " not found");
   return std::move(rows.front());

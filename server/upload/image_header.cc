@@ -58,11 +58,11 @@ StatusOr<ImageDims> ReadImageDims(const std::string& path) {
   unsigned char head[24] = {};
   in.read(reinterpret_cast<char*>(head), sizeof(head));
   std::streamsize got = in.gcount();
-  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G',
+  static const unsigned char kPng[8] = {0x89, 'P',  'N',  'G',
                                         '\r', '\n', 0x1A, '\n'};
   if (got >= 8 && std::equal(kPng, kPng + 8, head)) {
-    if (got < 24 || std::string(reinterpret_cast<char*>(head + 12), 4) !=
-                        "IHDR") {
+    if (got < 24 ||
+        std::string(reinterpret_cast<char*>(head + 12), 4) != "IHDR") {
       return Bad(path, "truncated PNG (no IHDR header)");
     }
     ImageDims d{Be32(head + 16), Be32(head + 20)};

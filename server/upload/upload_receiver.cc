@@ -50,9 +50,10 @@ Status UploadReceiver::CheckHeader() const {
     if (!image && (raw || !IsCalibration(n))) {
       return InvalidArgumentError(
           "file " + n + " is not accepted: send PNG/JPEG photos" +
-          (raw ? std::string() : " and the calibration files camera_pos.txt, "
-                                 "light_pos.txt, image_size.txt, "
-                                 "light_power.txt"));
+          (raw ? std::string()
+               : " and the calibration files camera_pos.txt, "
+                 "light_pos.txt, image_size.txt, "
+                 "light_power.txt"));
     }
     if (!image && f.size() > kMaxCalibrationBytes) {
       return InvalidArgumentError("calibration file " + n + " is too large");
@@ -109,14 +110,15 @@ Status UploadReceiver::Write(const pb::FileChunk& chunk) {
   File& f = it->second;
   if (chunk.offset() != f.received) {
     return InvalidArgumentError("file " + chunk.name() + ": chunk at offset " +
-                                std::to_string(chunk.offset()) +
-                                ", expected " + std::to_string(f.received));
+                                std::to_string(chunk.offset()) + ", expected " +
+                                std::to_string(f.received));
   }
   int64_t n = static_cast<int64_t>(chunk.data().size());
   if (f.received + n > f.declared) {
-    return InvalidArgumentError("file " + chunk.name() + " is larger than its "
-                                "declared " + std::to_string(f.declared) +
-                                " bytes");
+    return InvalidArgumentError("file " + chunk.name() +
+                                " is larger than its "
+                                "declared " +
+                                std::to_string(f.declared) + " bytes");
   }
   if (!f.out) {
     f.out = std::make_unique<std::ofstream>(dir_ + "/" + chunk.name(),

@@ -12,6 +12,12 @@
 namespace mg::testing {
 namespace {
 
+// Set before any fixture is built, so Python() works while building them.
+std::string& Root() {
+  static std::string root;
+  return root;
+}
+
 std::string Script(const std::string& name) {
   return std::string(MG_SOURCE_DIR) + "/tests/fixtures/" + name;
 }
@@ -22,6 +28,7 @@ Fixtures Build() {
   Shell("mkdir -p " + base);
   std::string templ = base + "/generator_XXXXXX";
   f.root = mkdtemp(templ.data());
+  Root() = f.root;
   f.zip = f.root + "/zip";
   f.legacy = f.root + "/legacy";
   f.vgg = f.root + "/vgg";

@@ -69,13 +69,15 @@ TEST_P(DetectorTest, FindsAndMatchesAllCorners) {
       ProjectToPhoto(world, SyntheticCameraModel(scene.camera),
                      SyntheticPose(scene, view));
   double worst = 0, sum2 = 0;
+  cv::Point2d bias(0, 0);
   for (size_t i = 0; i < truth.size(); ++i) {
+    bias += cv::Point2d(match.image_px[i] - truth[i]) / double(truth.size());
     const double e = cv::norm(truth[i] - match.image_px[i]);
     worst = std::max(worst, e);
     sum2 += e * e;
   }
   RecordProperty("rms_px", std::to_string(std::sqrt(sum2 / truth.size())));
-  EXPECT_LT(std::sqrt(sum2 / truth.size()), 0.3);
+  EXPECT_LT(std::sqrt(sum2 / truth.size()), 0.3) << "mean error " << bias;
   EXPECT_LT(worst, 0.8);
 }
 

@@ -106,6 +106,7 @@ TEST(RegisterPhotos, RecoversCamerasAndRectifiesMaterial) {
   const cv::Mat truth = SyntheticMaterialCrop(scene, 1024.0 / 1600, res);
   cv::Mat truth_gray;
   cv::cvtColor(truth, truth_gray, cv::COLOR_BGR2GRAY);
+  double worst_pct = 0, worst_shift = 0, worst_zncc = 1;
   for (int i = 0; i < 6; ++i) {
     const PhotoReport& r = result->reports[i];
     EXPECT_TRUE(r.used) << r.reason;
@@ -119,6 +120,7 @@ TEST(RegisterPhotos, RecoversCamerasAndRectifiesMaterial) {
     EXPECT_LT(cv::norm(got - c), 0.01 * cv::norm(c))
         << "view " << i << " got " << got << " want " << c;
     EXPECT_NEAR(r.camera_distance_cm, cv::norm(c), 0.01 * cv::norm(c));
+    worst_pct = std::max(worst_pct, 100 * cv::norm(got - c) / cv::norm(c));
     EXPECT_NEAR(r.highlight_u, (c[0] / crop.side_cm) + 0.5, 0.01);
     EXPECT_NEAR(r.highlight_v, 0.5 - (c[1] / crop.side_cm), 0.01);
 
@@ -128,8 +130,14 @@ TEST(RegisterPhotos, RecoversCamerasAndRectifiesMaterial) {
     std::string shifts;
     const double shift = WorstQuadrantShift(got_gray, truth_gray, &shifts);
     EXPECT_LT(shift, 0.25) << "view " << i << " quadrant shifts " << shifts;
-    EXPECT_GT(Zncc(got_gray, truth_gray), 0.9) << "view " << i;
+    const double zncc = Zncc(got_gray, truth_gray);
+    EXPECT_GT(zncc, 0.9) << "view " << i;
+    worst_shift = std::max(worst_shift, shift);
+    worst_zncc = std::min(worst_zncc, zncc);
   }
+  RecordProperty("worst_position_error_pct", std::to_string(worst_pct));
+  RecordProperty("worst_quadrant_shift_px", std::to_string(worst_shift));
+  RecordProperty("worst_zncc", std::to_string(worst_zncc));
   const auto json = nlohmann::json::parse(result->report_json);
   ASSERT_EQ(json["photos"].size(), 6u);
   EXPECT_EQ(json["photos"][3]["index"], 3);

@@ -23,9 +23,9 @@ class BadInput : public ::testing::Test {
     root_ = MakeTempDir("mg-bad-");
     WriteSyntheticCapture(root_ + "/capture", 3, kSize);
     server_ = new ServerProcess(
-        root_ + "/data",
-        {"--max-images", std::to_string(kMaxImages), "--max-upload-bytes",
-         std::to_string(kMaxBytes), "--max-pixels", std::to_string(kMaxPixels)});
+        root_ + "/data", {"--max-images", std::to_string(kMaxImages),
+                          "--max-upload-bytes", std::to_string(kMaxBytes),
+                          "--max-pixels", std::to_string(kMaxPixels)});
     ASSERT_TRUE(server_->Start()) << server_->log_path();
   }
   static void TearDownTestSuite() {
@@ -48,9 +48,7 @@ class BadInput : public ::testing::Test {
   static inline ServerProcess* server_ = nullptr;
 };
 
-TEST_F(BadInput, GoodCaptureIsAccepted) {
-  EXPECT_TRUE(Submit(Good()).ok());
-}
+TEST_F(BadInput, GoodCaptureIsAccepted) { EXPECT_TRUE(Submit(Good()).ok()); }
 
 TEST_F(BadInput, CorruptImage) {
   auto files = Good();
@@ -162,9 +160,8 @@ TEST_F(BadInput, ClientExitCodes) {
                               root_ + "/broken", "--method", "perpixel"});
   EXPECT_EQ(r.exit_code, 4) << r.err;  // rejected
   EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
-  EXPECT_EQ(RunClient({"--server", server_->address(), "get", "nope"})
-                .exit_code,
-            6);
+  EXPECT_EQ(
+      RunClient({"--server", server_->address(), "get", "nope"}).exit_code, 6);
   EXPECT_EQ(RunClient({"--server", server_->address(), "bogus"}).exit_code, 2);
 }
 

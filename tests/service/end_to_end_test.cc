@@ -2,10 +2,10 @@
 // --json, get --json, download; plus several concurrent submissions and a
 // late watcher through the generated stubs.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -45,10 +45,10 @@ class EndToEnd : public ::testing::Test {
 };
 
 TEST_F(EndToEnd, ClientSubmitWatchGetDownload) {
-  ClientResult r = RunClient(Args({"submit", capture_, "--method", "perpixel",
-                                   "--iterations", std::to_string(kIterations),
-                                   "--resolution", std::to_string(kSize),
-                                   "--watch", "--json"}));
+  ClientResult r = RunClient(
+      Args({"submit", capture_, "--method", "perpixel", "--iterations",
+            std::to_string(kIterations), "--resolution", std::to_string(kSize),
+            "--watch", "--json"}));
   ASSERT_EQ(r.exit_code, 0) << r.err << "\nserver log: " << server_->log_path();
 
   std::istringstream lines(r.out);
@@ -163,9 +163,9 @@ TEST_F(EndToEnd, IdenticalSubmissionIsAnsweredFromCache) {
 TEST_F(EndToEnd, HealthCommand) {
   EXPECT_EQ(RunClient(Args({"health"})).exit_code, 0);
   // Nothing listens on a fresh port: exit code 3 (unavailable).
-  ClientResult down = RunClient({"--server",
-                                 "127.0.0.1:" + std::to_string(FreePort()),
-                                 "--timeout", "2", "health"});
+  ClientResult down =
+      RunClient({"--server", "127.0.0.1:" + std::to_string(FreePort()),
+                 "--timeout", "2", "health"});
   EXPECT_EQ(down.exit_code, 3) << down.err;
 }
 

@@ -12,11 +12,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
 #include <thread>
-
-#include <opencv2/imgcodecs.hpp>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 
@@ -50,7 +49,8 @@ pid_t Spawn(const std::vector<std::string>& argv, const std::string& out,
   pid_t pid = fork();
   if (pid == 0) {
     int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    int e = err == out ? o : open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int e =
+        err == out ? o : open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(o, 1);
     dup2(e, 2);
     for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
@@ -74,6 +74,16 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
+// Reconnect quickly: the server comes up while the test already polls it.
+std::shared_ptr<grpc::Channel> FastChannel(const std::string& address) {
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(),
+                                   args);
+}
+
 }  // namespace
 
 ServerProcess::ServerProcess(std::string data_dir,
@@ -89,12 +99,19 @@ bool ServerProcess::Start() {
   metrics_port_ = FreePort();
   std::vector<std::string> argv = {
       std::string(MG_BINARY_DIR) + "/server/mgserver",
-      "--listen", address(), "--data", data_dir_,
-      "--metrics-listen", "127.0.0.1:" + std::to_string(metrics_port_),
-      "--threads-per-worker", "1", "--shutdown-grace-seconds", "0"};
+      "--listen",
+      address(),
+      "--data",
+      data_dir_,
+      "--metrics-listen",
+      "127.0.0.1:" + std::to_string(metrics_port_),
+      "--threads-per-worker",
+      "1",
+      "--shutdown-grace-seconds",
+      "0"};
   argv.insert(argv.end(), args_.begin(), args_.end());
   pid_ = Spawn(argv, log_, log_, {});
-  auto channel = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
+  auto channel = FastChannel(address());
   auto health = grpc::health::v1::Health::NewStub(channel);
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
@@ -135,8 +152,7 @@ int ServerProcess::Terminate() {
 }
 
 std::unique_ptr<pb::MaterialGan::Stub> ServerProcess::Stub() const {
-  return pb::MaterialGan::NewStub(
-      grpc::CreateChannel(address(), grpc::InsecureChannelCredentials()));
+  return pb::MaterialGan::NewStub(FastChannel(address()));
 }
 
 ClientResult RunClient(const std::vector<std::string>& args,
@@ -167,11 +183,12 @@ void WriteSyntheticCapture(const std::string& dir, int n, int size, int seed) {
     cv::Mat img(size, size, CV_8UC3);
     for (int y = 0; y < size; ++y) {
       for (int x = 0; x < size; ++x) {
-        float fx = static_cast<float>(x) / size, fy = static_cast<float>(y) / size;
-        img.at<cv::Vec3b>(y, x) = cv::Vec3b(
-            static_cast<uchar>(255 * (a * 0.5f + 0.5f * fx)),
-            static_cast<uchar>(255 * (b * 0.5f + 0.5f * fy)),
-            static_cast<uchar>(255 * c));
+        float fx = static_cast<float>(x) / size,
+              fy = static_cast<float>(y) / size;
+        img.at<cv::Vec3b>(y, x) =
+            cv::Vec3b(static_cast<uchar>(255 * (a * 0.5f + 0.5f * fx)),
+                      static_cast<uchar>(255 * (b * 0.5f + 0.5f * fy)),
+                      static_cast<uchar>(255 * c));
       }
     }
     char name[16];

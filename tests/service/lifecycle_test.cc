@@ -136,9 +136,9 @@ TEST_F(Lifecycle, DeleteRemovesFiles) {
       RunClient({"--server", server.address(), "delete", job.id()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(fs::exists(dir));
-  EXPECT_EQ(RunClient({"--server", server.address(), "get", job.id()})
-                .exit_code,
-            6);  // NOT_FOUND
+  EXPECT_EQ(
+      RunClient({"--server", server.address(), "get", job.id()}).exit_code,
+      6);  // NOT_FOUND
 }
 
 }  // namespace

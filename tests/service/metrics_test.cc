@@ -34,7 +34,8 @@ TEST(Metrics, ExposedAndValidByPromtool) {
   *header.mutable_options() = PerPixel(5, 32);
   pb::Job job;
   ASSERT_TRUE(
-      SubmitFiles(stub.get(), header, ReadFolder(root + "/capture"), &job).ok());
+      SubmitFiles(stub.get(), header, ReadFolder(root + "/capture"), &job)
+          .ok());
   ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));
 
   auto res = http.Get("/metrics");
@@ -56,8 +57,8 @@ TEST(Metrics, ExposedAndValidByPromtool) {
   }
   const std::string file = root + "/metrics.txt";
   std::ofstream(file) << text;
-  std::string cmd = "promtool check metrics < " + file + " > " + root +
-                    "/promtool.log 2>&1";
+  std::string cmd =
+      "promtool check metrics < " + file + " > " + root + "/promtool.log 2>&1";
   int rc = std::system(cmd.c_str());
   std::ifstream log(root + "/promtool.log");
   std::string out((std::istreambuf_iterator<char>(log)), {});

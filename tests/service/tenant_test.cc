@@ -65,8 +65,8 @@ TEST(Tenants, IsolationAndAuthentication) {
   ClientResult bob = RunClient({"--server", server.address(), "get", job.id()},
                                {{"MG_TOKEN", "bob-token"}});
   EXPECT_EQ(bob.exit_code, 5) << bob.err;
-  ClientResult alice = RunClient(
-      {"--server", server.address(), "--token", "alice-token", "get", job.id()});
+  ClientResult alice = RunClient({"--server", server.address(), "--token",
+                                  "alice-token", "get", job.id()});
   EXPECT_EQ(alice.exit_code, 0) << alice.err;
 
   // Bob deleting his data leaves Alice's job alone.

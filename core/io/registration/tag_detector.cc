@@ -39,7 +39,11 @@ std::vector<TagDetection> DetectAprilTag(const cv::Mat& gray8) {
     zarray_get(found, i, &det);
     TagDetection tag;
     tag.id = det->id;
-    for (int k = 0; k < 4; ++k) tag.corners[k] = {det->p[k][0], det->p[k][1]};
+    // libapriltag puts pixel centres at +0.5 (measured: a 0.5 px bias in
+    // both axes on synthetic photos); OpenCV puts them at integers.
+    for (int k = 0; k < 4; ++k) {
+      tag.corners[k] = {det->p[k][0] - 0.5, det->p[k][1] - 0.5};
+    }
     tag.centre = DiagonalCrossing(tag.corners);
     detections.push_back(tag);
   }
@@ -53,7 +57,7 @@ std::vector<TagDetection> DetectAruco(const cv::Mat& gray8) {
   auto dictionary =
       cv::aruco::getPredefinedDictionary(cv::aruco::DICT_APRILTAG_36h11);
   auto params = cv::aruco::DetectorParameters::create();
-  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_APRILTAG;
+  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   std::vector<std::vector<cv::Point2f>> corners;
   std::vector<int> ids;
   cv::aruco::detectMarkers(gray8, dictionary, corners, ids, params);

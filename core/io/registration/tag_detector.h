@@ -13,7 +13,7 @@ namespace mg {
 
 enum class TagDetectorKind {
   kAprilTag,  // libapriltag 3 (default: more accurate and faster, see docs)
-  kAruco,     // OpenCV aruco DICT_APRILTAG_36h11, AprilTag corner refinement
+  kAruco,     // OpenCV aruco DICT_APRILTAG_36h11, sub-pixel corner refinement
 };
 
 const char* TagDetectorName(TagDetectorKind kind);
