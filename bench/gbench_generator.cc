@@ -2,7 +2,9 @@
 // forward + backward to W+ and the noise maps (weights frozen), at the
 // public configuration (256^2, 9 channels, random weights) and the tiny
 // test one (32^2, 64 channels). GFLOP/s comes from an analytic count of the
-// multiply-adds (2 FLOPs each) of the convolutions, blurs and ToRGBs; the
+// multiply-adds (2 FLOPs each) the implementation executes: 3x3 convs, the
+// up-convs as four 3x3 output phases (transposed conv and blur folded, so a
+// 3x3 conv at the output resolution), ToRGBs and the skip upsampling. The
 // backward pass computes input gradients only, which cost as much as the
 // forward convolutions, so forward + backward counts 2x the forward.
 // Threads: MG_BENCH_THREADS (default: all cores).
@@ -52,14 +54,11 @@ double SynthesisFlops(const Architecture& a) {
     const double r = double(4 << b), ch = a.block_channels[b];
     const double cin = b == 0 ? ch : a.block_channels[b - 1];
     if (b > 0) {
-      flops += 2 * 9 * cin * ch * (r / 2) * (r / 2);  // transposed 3x3
-      flops += 2 * 16 * ch * r * r;                   // 4x4 blur
-      flops += 2 * 4 * c * r * r;                     // skip upfirdn taps
-    } else {
-      flops += 2 * 9 * ch * ch * r * r;  // layer0
+      flops += 2 * 9 * cin * ch * r * r;  // up-conv phases
+      flops += 2 * 4 * c * r * r;         // skip upfirdn taps
     }
-    if (b > 0) flops += 2 * 9 * ch * ch * r * r;  // second 3x3 conv
-    flops += 2 * ch * c * r * r;                  // ToRGB
+    flops += 2 * 9 * ch * ch * r * r;  // layer0 or the block's second conv
+    flops += 2 * ch * c * r * r;       // ToRGB
   }
   return flops;
 }

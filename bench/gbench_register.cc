@@ -22,7 +22,8 @@ SyntheticScene BenchScene(int width) {
   SyntheticScene scene;
   scene.size_cm = 17;
   scene.material = MakeMaterialTexture(1024, 7);
-  scene.supersample = 1;
+  // Antialiased at 1200 px; at 12 MP the pixels are fine enough already.
+  scene.supersample = width <= 2000 ? 2 : 1;
   scene.camera.width = width;
   scene.camera.height = width * 3 / 4;
   scene.camera.focal_px = 1000.0 * width / 1200;
@@ -46,7 +47,8 @@ SyntheticView BenchView(int k, double noise) {
 }
 
 std::string BenchDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "mg_gbench_register" / name;
+  const auto dir =
+      std::filesystem::temp_directory_path() / "mg_gbench_register" / name;
   std::filesystem::create_directories(dir);
   return dir.string();
 }
@@ -120,8 +122,8 @@ void BM_RegisterPhotos12MP(benchmark::State& state) {
   }
   state.counters["resolution"] = double(resolution);
   state.counters["s_per_photo"] = benchmark::Counter(
-      double(files.size()),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+      double(files.size()), benchmark::Counter::kIsIterationInvariantRate |
+                                benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_RegisterPhotos12MP)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -17,8 +17,8 @@ namespace {
 
 constexpr char kUsage[] = R"(mgbench --out DIR [mode...] [options]
 Modes (any combination; --quick when none is given):
-  --quick        error-vs-time matrix: 64^2 random generator and scenes,
-                 every iteration count x0.1 -> DIR/bench.json (+ plots)
+  --quick        error-vs-time matrix: 64^2 scenes, 32^2 random generator,
+                 every iteration count x0.05 -> DIR/bench.json (+ plots)
   --full         the matrix at 256^2 with the public budgets
   --throughput   per-stage time and GFLOP/s, photos and resolution sweeps
                  -> DIR/throughput.json (--full-size: 256^2 public generator,
@@ -29,6 +29,7 @@ Modes (any combination; --quick when none is given):
 Options:
   --scale F          common factor on every iteration count (matrix, skips)
   --res N            scene (and random generator) resolution
+  --gen-res N        random generator's resolution (matrix)
   --gen-channels N   random generator's max channels
   --vgg              attach a random VGG-19 in quick mode
   --model DIR        a trained model directory instead of random weights
@@ -40,7 +41,8 @@ Options:
   --snapshot-every N steps between error points
   --device D         throughput device (cpu, cuda)
   --budget-s S       throughput: skip jobs that would not fit
-  --threads N        LibTorch threads (default: all hardware threads)
+  --threads N        LibTorch threads (default: all hardware threads; 1
+                     for --quick, whose tiny tensors are latency-bound)
 )";
 
 std::string DefaultCards() {
@@ -63,8 +65,8 @@ int main(int argc, char** argv) {
       argc, argv,
       {"quick", "full", "throughput", "stability", "skips", "full-size", "job",
        "vgg", "help"},
-      {"out", "scale", "res", "gen-channels", "model", "cards", "scenes",
-       "configs", "snapshot-every", "device", "budget-s", "threads"});
+      {"out", "scale", "res", "gen-res", "gen-channels", "model", "cards",
+       "scenes", "configs", "snapshot-every", "device", "budget-s", "threads"});
   if (!flags.ok()) {
     std::fprintf(stderr, "mgbench: %s\n%s", flags.status().ToString().c_str(),
                  kUsage);
@@ -84,15 +86,19 @@ int main(int argc, char** argv) {
   auto scale = f.GetDouble("scale", -1);
   auto res = f.GetInt("res", 0);
   auto channels = f.GetInt("gen-channels", 0);
+  auto gen_res = f.GetInt("gen-res", 0);
   auto every = f.GetInt("snapshot-every", 0);
   auto budget = f.GetDouble("budget-s", 0);
   for (const mg::Status& s :
        {threads.status(), scale.status(), res.status(), channels.status(),
         every.status(), budget.status()})
     if (!s.ok()) return Fail(s);
-  const int n_threads =
-      *threads > 0 ? *threads
-                   : static_cast<int>(std::thread::hardware_concurrency());
+  const int hardware = static_cast<int>(std::thread::hardware_concurrency());
+  const int n_threads = *threads > 0 ? *threads : hardware;
+  // The quick matrix is tiny tensors, latency-bound: on a shared 2-core
+  // machine one thread ran a 32^2 public job 17x faster than two (see
+  // docs/benchmarks.md), so it is the quick default.
+  const int quick_threads = *threads > 0 ? *threads : 1;
 
   const bool any_mode = f.Has("quick") || f.Has("full") ||
                         f.Has("throughput") || f.Has("stability") ||
@@ -102,6 +108,7 @@ int main(int argc, char** argv) {
     if (!f.Has("full")) m.generator.vgg = f.Has("vgg");
     if (*scale > 0) m.scale = *scale;
     if (*res > 0) m.scene_resolution = m.generator.resolution = *res;
+    if (*gen_res > 0) m.generator.resolution = *gen_res;
     if (*channels > 0) m.generator.max_channels = *channels;
     if (*every > 0) m.snapshot_every = *every;
     m.model_dir = f.Get("model", "");
@@ -114,7 +121,7 @@ int main(int argc, char** argv) {
           "public,public-persistent,paper,paper-persistent,adaptive,"
           "perpixel";
     }
-    m.threads = n_threads;
+    m.threads = f.Has("full") ? n_threads : quick_threads;
     if (auto s = RunMatrix(m, out); !s.ok()) return Fail(s);
   }
   if (f.Has("throughput")) {

@@ -17,7 +17,6 @@ class TokenAuth {
   TokenAuth() = default;
   static StatusOr<TokenAuth> FromFile(const std::string& path);
 
-  bool enabled() const { return enabled_; }
   size_t num_tokens() const { return tenants_.size(); }
   // The caller's tenant, or UNAUTHENTICATED saying what was wrong.
   StatusOr<std::string> Authenticate(const grpc::ServerContext& ctx) const;

@@ -261,6 +261,10 @@ Status MaterialGanService::Watch(grpc::ServerContext* ctx,
         if (ctx->IsCancelled()) return CancelledError("watcher went away");
         break;
       case Subscription::Result::kEnd:
+        if (sub->dropped() > 0) {
+          spdlog::info("job {}: a slow watcher skipped {} progress events",
+                       record.job.id(), sub->dropped());
+        }
         return OkStatus();
     }
   }

@@ -1,5 +1,7 @@
 #include "server/app/server_app.h"
 
+#include <filesystem>
+
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -135,7 +137,16 @@ int RunServer(const ServerConfig& config) {
   }
 
   std::unique_ptr<Model> model;
-  if (!config.model.empty()) {
+  // An empty model directory (the image's /models volume before weights are
+  // added) means "per-pixel only", not a start-up failure.
+  std::error_code model_ec;
+  if (!config.model.empty() &&
+      std::filesystem::is_directory(config.model, model_ec) &&
+      std::filesystem::is_empty(config.model, model_ec)) {
+    spdlog::warn("model directory {} is empty: only method perpixel is "
+                 "available until materialgan.pth is added",
+                 config.model);
+  } else if (!config.model.empty()) {
     auto loaded = LoadModel(config.model);
     if (!loaded.ok()) {
       spdlog::critical("cannot load model {}: {}", config.model,
@@ -203,9 +214,11 @@ int RunServer(const ServerConfig& config) {
   scheduler.Start();
   RetentionSweeper retention(config.retention_hours, store.get(), &scheduler);
   ready = true;
-  spdlog::info("mgserver {} listening on {} (port {}), metrics on {}, data {}",
-               config.version, config.listen, port, config.metrics_listen,
-               config.data_dir);
+  spdlog::info(
+      "mgserver {} listening on {} (port {}), metrics on {}, data {}, {} "
+      "worker(s) x {} thread(s)",
+      config.version, config.listen, port, config.metrics_listen,
+      config.data_dir, config.workers, config.threads_per_worker);
 
   sigset_t set;
   sigemptyset(&set);

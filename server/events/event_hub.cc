@@ -117,11 +117,6 @@ std::shared_ptr<Subscription> EventHub::Subscribe(const std::string& job_id) {
   return sub;
 }
 
-bool EventHub::Knows(const std::string& job_id) const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return streams_.count(job_id) > 0;
-}
-
 void EventHub::Forget(const std::string& job_id) {
   std::vector<std::shared_ptr<Subscription>> targets;
   {

@@ -47,7 +47,6 @@ class EventHub {
   // Subscribes to a job the hub knows; null when it has no history (the
   // caller then answers from the job store).
   std::shared_ptr<Subscription> Subscribe(const std::string& job_id);
-  bool Knows(const std::string& job_id) const;
   // Drops a job's history (deletion, retention).
   void Forget(const std::string& job_id);
 

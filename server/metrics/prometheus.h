@@ -151,7 +151,7 @@ inline Builder<Counter> BuildCounter() { return {}; }
 inline Builder<Gauge> BuildGauge() { return {}; }
 inline Builder<Histogram> BuildHistogram() { return {}; }
 
-// Exposed for tests: label escaping and number formatting of the format.
+// Label-value escaping and sample-value formatting of the text format.
 std::string EscapeLabelValue(const std::string& value);
 std::string FormatValue(double value);
 

@@ -26,7 +26,7 @@ fs::path FreshDir(const std::string& name) {
 }
 
 int RunBench(const std::string& args, const fs::path& out) {
-  const std::string cmd = kBinary + " " + args + " --threads 2 --out " +
+  const std::string cmd = kBinary + " " + args + " --threads 1 --out " +
                           out.string() + " > " + (out / "log.txt").string() +
                           " 2>&1";
   return std::system(cmd.c_str());

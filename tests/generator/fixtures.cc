@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -22,6 +23,35 @@ std::string Script(const std::string& name) {
   return std::string(MG_SOURCE_DIR) + "/tests/fixtures/" + name;
 }
 
+// The model directories are shared by every test process (ctest runs each
+// test alone): built once into a private directory, then renamed into place;
+// a changed make_tiny_model.py (kept as the stamp) rebuilds them.
+std::string SharedModels() {
+  const std::string base = std::string(MG_BINARY_DIR) + "/test_tmp";
+  const std::string dir = base + "/generator_models";
+  const std::string make = Script("make_tiny_model.py");
+  const std::string stamp = ReadBytes(make);
+  if (ReadBytes(dir + "/stamp") == stamp) return dir;
+  std::string templ = base + "/generator_models_XXXXXX";
+  const std::string tmp = mkdtemp(templ.data());
+  const std::string small =
+      " --resolution 32 --max-channels 32 --fmaps-base 512 --seed 7";
+  EXPECT_EQ(Python(make + " --out " + tmp + "/zip" + small), 0);
+  EXPECT_EQ(Python(make + " --out " + tmp + "/legacy" + small +
+                   " --legacy --cuda-tag"),
+            0);
+  EXPECT_EQ(Python(make + " --out " + tmp + "/vgg --seed 3 --vgg"), 0);
+  WriteBytes(tmp + "/stamp", stamp);
+  if (ReadBytes(dir + "/stamp") == stamp) {  // built meanwhile elsewhere
+    Shell("rm -rf '" + tmp + "'");
+    return dir;
+  }
+  Shell("rm -rf '" + dir + "'");
+  // If another process won the race, its identical copy stays.
+  if (std::rename(tmp.c_str(), dir.c_str()) != 0) Shell("rm -rf '" + tmp + "'");
+  return dir;
+}
+
 Fixtures Build() {
   Fixtures f;
   const std::string base = std::string(MG_BINARY_DIR) + "/test_tmp";
@@ -29,16 +59,10 @@ Fixtures Build() {
   std::string templ = base + "/generator_XXXXXX";
   f.root = mkdtemp(templ.data());
   Root() = f.root;
-  f.zip = f.root + "/zip";
-  f.legacy = f.root + "/legacy";
-  f.vgg = f.root + "/vgg";
-  const std::string small =
-      " --resolution 32 --max-channels 32 --fmaps-base 512 --seed 7";
-  const std::string make = Script("make_tiny_model.py");
-  EXPECT_EQ(Python(make + " --out " + f.zip + small), 0);
-  EXPECT_EQ(
-      Python(make + " --out " + f.legacy + small + " --legacy --cuda-tag"), 0);
-  EXPECT_EQ(Python(make + " --out " + f.vgg + " --seed 3 --vgg"), 0);
+  const std::string models = SharedModels();
+  f.zip = models + "/zip";
+  f.legacy = models + "/legacy";
+  f.vgg = models + "/vgg";
   return f;
 }
 
@@ -49,13 +73,21 @@ int Shell(const std::string& command) { return std::system(command.c_str()); }
 const Fixtures& GetFixtures() {
   static std::once_flag once;
   static Fixtures fixtures;
+  // Removes this process's scratch directory at exit.
+  struct Scratch {
+    ~Scratch() {
+      if (!Root().empty()) Shell("rm -rf '" + Root() + "'");
+    }
+  };
+  Root();  // constructed first, so it outlives `scratch`
+  static Scratch scratch;
   std::call_once(once, [] { fixtures = Build(); });
   return fixtures;
 }
 
 int Python(const std::string& args) {
-  const Fixtures& f = GetFixtures();
-  return Shell("/usr/bin/python3 " + args + " >>" + f.root +
+  if (Root().empty()) GetFixtures();
+  return Shell("/usr/bin/python3 " + args + " >>" + Root() +
                "/python.log 2>&1");
 }
 

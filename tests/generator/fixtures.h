@@ -10,7 +10,7 @@
 namespace mg::testing {
 
 struct Fixtures {
-  std::string root;    // temp dir holding everything below
+  std::string root;    // this process's scratch dir (FreshDir, logs)
   std::string zip;     // 32^2, channels 32,32,32,16, w_dim 32, zip container
   std::string legacy;  // same weights, legacy container, cuda:0 storages
   std::string vgg;     // 32^2, 64 channels, with vgg19.pth and vgg_conv.pt

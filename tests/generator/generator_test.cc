@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cstdlib>
+
 #include "core/engine/model.h"
 #include "core/engine/stylegan2/random_weights.h"
 #include "core/engine/torch_file/torch_file.h"
@@ -28,7 +30,11 @@ std::shared_ptr<Generator> LoadGenerator(const std::string& dir) {
   auto state = torch_file::LoadStateDict(dir + "/materialgan.pth");
   EXPECT_TRUE(state.ok()) << state.status().ToString();
   auto g = Generator::FromStateDict(*state);
-  EXPECT_TRUE(g.ok()) << g.status().ToString();
+  // Abort the whole binary rather than dereference a missing generator.
+  if (!g.ok()) {
+    ADD_FAILURE() << g.status().ToString();
+    std::abort();
+  }
   return *g;
 }
 

@@ -92,7 +92,7 @@ TEST(ModelTest, MissingGeneratorAndMismatchedLatentsAreErrors) {
 
 TEST(VggTest, BothConventionsMatchATorchReference) {
   const auto& f = GetFixtures();
-  const std::string dir = FreshDir("vgg");
+  const std::string dir = FreshDir("vgg_reference");
   torch::manual_seed(2);
   const torch::Tensor x = torch::rand({2, 3, 32, 32}, torch::kFloat64);
   mg::testing::WriteFloat64(dir + "/x.f64", x);

@@ -109,9 +109,10 @@ TEST(OpsTest, UpConvWithBlurMatchesTheTransposedConvFormula) {
   torch::Tensor kernel =
       BlurKernel() + 0.01 * torch::arange(16, kF64).view({1, 1, 4, 4});
   torch::Tensor gained = c.hwio / std::sqrt(3.0 * 9.0);
-  torch::Tensor iohw = gained.permute({2, 3, 0, 1}).flip({2, 3}).contiguous();
+  torch::Tensor phases = UpConvPhaseWeights(gained, kernel);
+  ASSERT_EQ(phases.sizes().vec(), (std::vector<int64_t>{16, 3, 3, 3}));
   torch::Tensor wsq = gained.square().sum(std::vector<int64_t>{0, 1}).t();
-  torch::Tensor y = ModulatedUpConv3x3(c.x, c.s, iohw, wsq, kernel);
+  torch::Tensor y = ModulatedUpConv3x3(c.x, c.s, phases, wsq);
   ASSERT_EQ(y.sizes().vec(), (std::vector<int64_t>{2, 4, 8, 8}));
   torch::Tensor w2 = PerSampleWeights(c.hwio, c.s, true);
   for (int64_t b = 0; b < 2; ++b) {

@@ -25,8 +25,8 @@ TEST(FrameGeometry, TagLayoutRunsClockwiseFromTopLeft) {
 // The print in shared/ is the ground truth of the layout; our rendering of
 // it (from libapriltag's codes) must agree on every tag pixel.
 TEST(FrameGeometry, RenderedPrintMatchesSharedPrint) {
-  const std::string path =
-      std::string(MG_SOURCE_DIR) + "/../shared/capture-frame/tag36h11_print.png";
+  const std::string path = std::string(MG_SOURCE_DIR) +
+                           "/../shared/capture-frame/tag36h11_print.png";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
   const cv::Mat shared = cv::imread(path, cv::IMREAD_GRAYSCALE);
   ASSERT_EQ(shared.cols, 704);
@@ -65,9 +65,8 @@ TEST_P(DetectorTest, FindsAndMatchesAllCorners) {
   for (const cv::Point3f& p : match.frame_units) {
     world.push_back(p * float(scene.size_cm / 18));
   }
-  const std::vector<cv::Point2f> truth =
-      ProjectToPhoto(world, SyntheticCameraModel(scene.camera),
-                     SyntheticPose(scene, view));
+  const std::vector<cv::Point2f> truth = ProjectToPhoto(
+      world, SyntheticCameraModel(scene.camera), SyntheticPose(scene, view));
   double worst = 0, sum2 = 0;
   cv::Point2d bias(0, 0);
   for (size_t i = 0; i < truth.size(); ++i) {
@@ -91,7 +90,8 @@ INSTANTIATE_TEST_SUITE_P(Both, DetectorTest,
 TEST(CornerMatching, ReportsTagsOfAnotherFrame) {
   SyntheticScene scene = testing::TestScene();
   scene.first_tag_id = 100;
-  const cv::Mat photo = RenderSyntheticPhoto(scene, testing::PatternViews(1)[0]);
+  const cv::Mat photo =
+      RenderSyntheticPhoto(scene, testing::PatternViews(1)[0]);
   cv::Mat gray;
   cv::Mat(photo * 255).convertTo(gray, CV_8UC3);
   cv::cvtColor(gray, gray, cv::COLOR_BGR2GRAY);

@@ -150,7 +150,9 @@ TEST(RegisterPhotos, UnreadableFilesAreErrorsNamingTheFile) {
   EXPECT_THAT(result.status().message(), HasSubstr("corrupt"));
 
   const std::string heic = dir + "/photo.heic";
-  WriteBytes(heic, std::string("\0\0\0\x18" "ftypheic\0\0\0\0mif1heic", 24));
+  WriteBytes(heic, std::string("\0\0\0\x18"
+                               "ftypheic\0\0\0\0mif1heic",
+                               24));
   result = RegisterPhotos({heic}, options);
   EXPECT_EQ(result.status().code(), StatusCode::kInvalidArgument);
   EXPECT_THAT(result.status().message(), HasSubstr("HEIC"));

@@ -25,10 +25,10 @@ void WriteExifRotatedJpeg(const std::string& path, const cv::Mat& upright) {
   std::vector<uchar> jpeg;
   cv::imencode(".jpg", stored, jpeg, {cv::IMWRITE_JPEG_QUALITY, 95});
   // APP1: "Exif\0\0", big-endian TIFF header, one IFD entry 0x0112 = 6.
-  const unsigned char app1[] = {
-      0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0,   'M', 'M', 0, 0x2A,
-      0,    0,    0,    8,    0,   1,   0x01, 0x12, 0, 3, 0,   0,   0, 1,
-      0,    6,    0,    0,    0,   0,   0,    0};
+  const unsigned char app1[] = {0xFF, 0xE1, 0x00, 0x22, 'E',  'x', 'i', 'f', 0,
+                                0,    'M',  'M',  0,    0x2A, 0,   0,   0,   8,
+                                0,    1,    0x01, 0x12, 0,    3,   0,   0,   0,
+                                1,    0,    6,    0,    0,    0,   0,   0,   0};
   std::ofstream out(path, std::ios::binary);
   out.write(reinterpret_cast<const char*>(jpeg.data()), 2);  // SOI
   out.write(reinterpret_cast<const char*>(app1), sizeof(app1));

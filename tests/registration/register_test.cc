@@ -2,9 +2,9 @@
 #include "core/io/registration/register.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -57,8 +57,8 @@ double WorstQuadrantShift(const cv::Mat& a, const cv::Mat& b,
       cv::Mat w64;
       window.convertTo(w64, CV_64F);
       const cv::Point2d shift = cv::phaseCorrelate(qa, qb, w64);
-      *shifts += "(" + std::to_string(shift.x) + "," +
-                 std::to_string(shift.y) + ") ";
+      *shifts +=
+          "(" + std::to_string(shift.x) + "," + std::to_string(shift.y) + ") ";
       worst = std::max(worst, cv::norm(shift));
     }
   }
@@ -84,8 +84,8 @@ TEST(RegisterPhotos, RecoversCamerasAndRectifiesMaterial) {
   EXPECT_NEAR(capture.lighting.im_size_cm, 17 * 1024.0 / 1600, 1e-9);
   EXPECT_TRUE(torch::allclose(capture.lighting.light_power,
                               torch::full({3}, 1500.0, torch::kFloat64)));
-  EXPECT_TRUE(torch::equal(capture.lighting.camera_pos,
-                           capture.lighting.light_pos));
+  EXPECT_TRUE(
+      torch::equal(capture.lighting.camera_pos, capture.lighting.light_pos));
 
   // Full resolution = the crop's size in one of the photos.
   const CameraModel truth_camera = SyntheticCameraModel(scene.camera);
@@ -94,8 +94,8 @@ TEST(RegisterPhotos, RecoversCamerasAndRectifiesMaterial) {
   crop.z_cm = -scene.depth_cm;
   double smallest = 1e9, largest = 0;
   for (const SyntheticView& v : views) {
-    const double side = RegionSideInPhotoPixels(
-        truth_camera, SyntheticPose(scene, v), crop);
+    const double side =
+        RegionSideInPhotoPixels(truth_camera, SyntheticPose(scene, v), crop);
     smallest = std::min(smallest, side);
     largest = std::max(largest, side);
   }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "tests/service/harness.h"
 
@@ -48,78 +49,88 @@ class BadInput : public ::testing::Test {
   static inline ServerProcess* server_ = nullptr;
 };
 
-TEST_F(BadInput, GoodCaptureIsAccepted) { EXPECT_TRUE(Submit(Good()).ok()); }
-
-TEST_F(BadInput, CorruptImage) {
-  auto files = Good();
-  files["01.png"] = "this is not a png at all";
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("01.png"), std::string::npos)
-      << s.error_message();
-}
-
-TEST_F(BadInput, TruncatedPngBody) {
-  auto files = Good();
-  files["01.png"].resize(files["01.png"].size() / 2);  // header intact
-  EXPECT_EQ(Submit(files).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-}
-
-TEST_F(BadInput, ZeroImages) {
-  auto files = Good();
-  for (const char* n : {"00.png", "01.png", "02.png"}) files.erase(n);
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("no images"), std::string::npos);
-}
-
-TEST_F(BadInput, TooManyImages) {
-  auto files = Good();
-  for (int i = 3; i <= kMaxImages; ++i) {
-    files["0" + std::to_string(i) + ".png"] = files["00.png"];
-  }
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("--max-images"), std::string::npos);
-}
-
-TEST_F(BadInput, MismatchedSizes) {
+// One server for every case: each case is a mutation of a good capture
+// and the code (and the word of the message) it must produce.
+TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
+  using Files = std::map<std::string, std::string>;
   WriteSyntheticCapture(root_ + "/other", 3, kSize * 2);
-  auto files = Good();
-  files["02.png"] = ReadFolder(root_ + "/other")["02.png"];
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("same size"), std::string::npos);
-}
-
-TEST_F(BadInput, TooManyPixels) {
   WriteSyntheticCapture(root_ + "/big", 3, 65);
-  grpc::Status s = Submit(ReadFolder(root_ + "/big"));
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("--max-pixels"), std::string::npos);
-}
-
-TEST_F(BadInput, OversizedUploadRejectedBeforeData) {
-  auto files = Good();
-  // Declared size alone is over the limit: rejected on the header.
-  files["00.png"] += std::string(kMaxBytes, '\0');
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-  EXPECT_NE(s.error_message().find("--max-upload-bytes"), std::string::npos);
-}
-
-TEST_F(BadInput, MissingCalibration) {
-  auto files = Good();
-  files.erase("light_pos.txt");
-  grpc::Status s = Submit(files);
-  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("light_pos.txt"), std::string::npos);
-}
-
-TEST_F(BadInput, CalibrationRowsDoNotMatchImages) {
-  auto files = Good();
-  files["camera_pos.txt"] = "0,0,17\n";  // one camera for three photos
-  EXPECT_EQ(Submit(files).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  struct Case {
+    const char* name;
+    std::function<Files()> files;
+    grpc::StatusCode code;
+    const char* message;  // must appear in the error message
+  };
+  const std::vector<Case> cases = {
+      {"good capture", [] { return Good(); }, grpc::StatusCode::OK, ""},
+      {"corrupt image",
+       [] {
+         Files f = Good();
+         f["01.png"] = "this is not a png at all";
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "01.png"},
+      {"truncated PNG body (header intact)",
+       [] {
+         Files f = Good();
+         f["01.png"].resize(f["01.png"].size() / 2);
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "01.png"},
+      {"zero images",
+       [] {
+         Files f = Good();
+         for (const char* n : {"00.png", "01.png", "02.png"}) f.erase(n);
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "no images"},
+      {"too many images",
+       [] {
+         Files f = Good();
+         for (int i = 3; i <= kMaxImages; ++i) {
+           f["0" + std::to_string(i) + ".png"] = f["00.png"];
+         }
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "--max-images"},
+      {"mismatched sizes",
+       [] {
+         Files f = Good();
+         f["02.png"] = ReadFolder(root_ + "/other")["02.png"];
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "same size"},
+      {"too many pixels", [] { return ReadFolder(root_ + "/big"); },
+       grpc::StatusCode::INVALID_ARGUMENT, "--max-pixels"},
+      {"oversized upload (declared size alone is over the limit)",
+       [] {
+         Files f = Good();
+         f["00.png"] += std::string(kMaxBytes, '\0');
+         return f;
+       },
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-upload-bytes"},
+      {"missing calibration",
+       [] {
+         Files f = Good();
+         f.erase("light_pos.txt");
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "light_pos.txt"},
+      {"calibration rows do not match the photos",
+       [] {
+         Files f = Good();
+         f["camera_pos.txt"] = "0,0,17\n";  // one camera, three photos
+         return f;
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, ""},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    grpc::Status s = Submit(c.files());
+    EXPECT_EQ(s.error_code(), c.code) << s.error_message();
+    EXPECT_NE(s.error_message().find(c.message), std::string::npos)
+        << s.error_message();
+  }
 }
 
 TEST_F(BadInput, MaterialGanWithoutModel) {

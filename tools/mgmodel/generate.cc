@@ -43,9 +43,8 @@ int Generate(const GenerateArgs& args) {
     if (!s.ok()) return Fail(s);
   }
   if (raw.size(1) == 9 || args.raw.empty()) {
-    auto row =
-        WriteMaterial(raw, MakeFlashRenderer(raw.size(-1), 1500.0), args.out);
-    if (!row.ok()) return Fail(row.status());
+    const mg::Status s = WriteMaps(raw, args.out);
+    if (!s.ok()) return Fail(s);
   }
   std::printf("wrote %s (%lldx%lld)%s%s\n", args.out.c_str(),
               static_cast<long long>(raw.size(-1)),

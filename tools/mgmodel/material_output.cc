@@ -27,19 +27,24 @@ mg::FlashRenderer MakeFlashRenderer(int64_t resolution, double light_power) {
   return mg::FlashRenderer(lighting, resolution);
 }
 
-mg::StatusOr<torch::Tensor> WriteMaterial(const torch::Tensor& raw,
-                                          const mg::FlashRenderer& renderer,
-                                          const std::string& dir) {
+mg::Status WriteMaps(const torch::Tensor& raw, const std::string& dir) {
   if (raw.size(1) != mg::channels::kCount) {
     return mg::InvalidArgumentError(
         "the generator has " + std::to_string(raw.size(1)) +
         " output channels; SVBRDF maps need 9 (use --raw)");
   }
+  return mg::WriteMapPngs(
+      mg::ClampEncodedMaps(raw.detach(), mg::RoughnessClamp::kLatent), dir);
+}
+
+mg::StatusOr<torch::Tensor> WriteMaterial(const torch::Tensor& raw,
+                                          const mg::FlashRenderer& renderer,
+                                          const std::string& dir) {
+  MG_RETURN_IF_ERROR(WriteMaps(raw, dir));
   torch::NoGradGuard no_grad;
   const torch::Tensor maps =
       mg::ClampEncodedMaps(raw, mg::RoughnessClamp::kLatent);  // [1,9,H,W]
-  MG_RETURN_IF_ERROR(mg::WriteMapPngs(maps, dir));
-  const torch::Tensor render = renderer.Render(maps)[0][0];  // [3,H,W]
+  const torch::Tensor render = renderer.Render(maps)[0][0];    // [3,H,W]
   MG_RETURN_IF_ERROR(mg::WritePng(dir + "/render.png", render));
   // Display encodings of §3.4: (t + 1) / 2, normals as (n + 1) / 2.
   const torch::Tensor m = maps[0];

@@ -20,8 +20,12 @@ int Fail(const mg::Status& status);
 // public capture defaults), `resolution`^2 pixels.
 mg::FlashRenderer MakeFlashRenderer(int64_t resolution, double light_power);
 
-// raw [1,9,H,W] generator output: clamps as latent_to_textures, writes the
-// maps and render.png into dir; returns the mosaic row [3,H,5W].
+// raw [1,9,H,W] generator output: clamps as latent_to_textures and writes
+// the public map PNGs into dir.
+mg::Status WriteMaps(const torch::Tensor& raw, const std::string& dir);
+
+// WriteMaps plus render.png under the flash; returns the mosaic row
+// [3,H,5W].
 mg::StatusOr<torch::Tensor> WriteMaterial(const torch::Tensor& raw,
                                           const mg::FlashRenderer& renderer,
                                           const std::string& dir);

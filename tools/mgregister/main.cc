@@ -2,9 +2,9 @@
 // Hand-held flash photos of the marker frame -> a registered capture folder
 // (NN.png, camera_pos.txt, light_pos.txt, image_size.txt, light_power.txt)
 // plus report.json with one diagnostic entry per photo.
-#include <CLI/CLI.hpp>
 #include <torch/torch.h>
 
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -97,8 +97,8 @@ int main(int argc, char** argv) {
       std::cout << "dropped " << r.file << ": " << r.reason << "\n";
     }
   }
-  std::cout << "registered " << used << " of " << photos.size()
-            << " photos at " << result->capture.resolution() << " px, "
+  std::cout << "registered " << used << " of " << photos.size() << " photos at "
+            << result->capture.resolution() << " px, "
             << result->capture.lighting.im_size_cm << " cm -> " << out_dir
             << "\n";
   return 0;

@@ -17,15 +17,15 @@ constexpr double kPixelNormEps = 1e-8;
 struct ModulatedLayer {
   torch::Tensor style_weight;    // [Cin, w_dim]
   torch::Tensor style_bias;      // [Cin]
-  torch::Tensor weight;          // OIHW (conv, ToRGB) or flipped IOHW (up)
+  torch::Tensor weight;          // OIHW (conv, ToRGB) or up-conv phases
   torch::Tensor weight_sq;       // [Cout, Cin], demodulated layers only
   torch::Tensor bias;            // [Cout]
   torch::Tensor noise_strength;  // 0-d, conv layers only
-  torch::Tensor blur_kernel;     // [1,1,4,4], up layers only
+  bool up = false;               // weight holds UpConvPhaseWeights
 
   std::vector<torch::Tensor*> tensors() {
-    return {&style_weight, &style_bias,     &weight,     &weight_sq,
-            &bias,         &noise_strength, &blur_kernel};
+    return {&style_weight, &style_bias, &weight,
+            &weight_sq,    &bias,       &noise_strength};
   }
 };
 
@@ -48,10 +48,10 @@ ModulatedLayer MakeLayer(const StateDict& state, const std::string& name,
   }
   // [Cout,Cin]: sum over taps of the gained weight squared.
   l.weight_sq = hwio.square().sum(std::vector<int64_t>{0, 1}).t().contiguous();
-  l.weight = up ? hwio.permute({2, 3, 0, 1}).flip({2, 3}).contiguous()
+  l.weight = up ? UpConvPhaseWeights(hwio, Get(state, name + ".filter.kernel"))
                 : hwio.permute({3, 2, 0, 1}).contiguous();
+  l.up = up;
   l.noise_strength = Get(state, name + ".noise_strength");
-  if (up) l.blur_kernel = Get(state, name + ".filter.kernel");
   return l;
 }
 
@@ -186,10 +186,8 @@ torch::Tensor Generator::Synthesis(
   auto conv = [&](int i, const torch::Tensor& x) {
     const ModulatedLayer& l = impl_->layers[i];
     const torch::Tensor s = Styles(row(i), l.style_weight, l.style_bias);
-    torch::Tensor y =
-        l.blur_kernel.defined()
-            ? ModulatedUpConv3x3(x, s, l.weight, l.weight_sq, l.blur_kernel)
-            : ModulatedConv3x3(x, s, l.weight, l.weight_sq);
+    torch::Tensor y = l.up ? ModulatedUpConv3x3(x, s, l.weight, l.weight_sq)
+                           : ModulatedConv3x3(x, s, l.weight, l.weight_sq);
     return NoiseBiasActivation(y, noises[i], l.noise_strength, l.bias);
   };
   auto torgb = [&](int k, const torch::Tensor& x) {

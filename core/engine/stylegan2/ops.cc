@@ -40,20 +40,50 @@ torch::Tensor ModulatedConv3x3(const torch::Tensor& x, const torch::Tensor& s,
   return y * PerChannel(DemodCoefficients(s, weight_sq));
 }
 
-torch::Tensor Blur(const torch::Tensor& z, const torch::Tensor& kernel) {
-  const int64_t c = z.size(1);
-  return torch::conv2d(z, Depthwise(kernel, c), /*bias=*/{}, /*stride=*/1,
-                       /*padding=*/1, /*dilation=*/1, /*groups=*/c);
+torch::Tensor UpConvPhaseWeights(const torch::Tensor& hwio,
+                                 const torch::Tensor& kernel) {
+  const int64_t cin = hwio.size(2), cout = hwio.size(3);
+  const torch::Tensor w = hwio.to(torch::kFloat64);
+  const torch::Tensor k = kernel.reshape({4, 4}).to(torch::kFloat64);
+  // Per axis: out[y] = sum_a x[a] G[y - 2a] with G[m] = sum_j K[j] w'[m+j-1]
+  // and w'[u] = W[2 - u] (flipped taps), so tap t of W lands at
+  // m = (2 - t) - j + 1 in [-2, 3]; g is indexed by m + 2.
+  torch::Tensor g = torch::zeros({6, 6, cin, cout}, w.options());
+  for (int t = 0; t < 3; ++t) {
+    for (int v = 0; v < 3; ++v) {
+      for (int j = 0; j < 4; ++j) {
+        for (int l = 0; l < 4; ++l) {
+          const int m = (2 - t) - j + 1 + 2, n = (2 - v) - l + 1 + 2;
+          g[m][n] += k[j][l] * w[t][v];
+        }
+      }
+    }
+  }
+  // Phase (p, q), tap (e, f) of a padding-1 cross-correlation reads
+  // x[c + e - 1], i.e. G[2 (1 - e) + p].
+  torch::Tensor phases = torch::empty({cout, 2, 2, cin, 3, 3}, w.options());
+  for (int p = 0; p < 2; ++p) {
+    for (int q = 0; q < 2; ++q) {
+      for (int e = 0; e < 3; ++e) {
+        for (int f = 0; f < 3; ++f) {
+          phases.select(1, p).select(1, q).select(-2, e).select(-1, f).copy_(
+              g[2 * (1 - e) + p + 2][2 * (1 - f) + q + 2].t());
+        }
+      }
+    }
+  }
+  return phases.reshape({4 * cout, cin, 3, 3}).to(hwio.dtype()).contiguous();
 }
 
 torch::Tensor ModulatedUpConv3x3(const torch::Tensor& x, const torch::Tensor& s,
-                                 const torch::Tensor& weight,
-                                 const torch::Tensor& weight_sq,
-                                 const torch::Tensor& blur_kernel) {
-  // [B,Cout,2H+1,2W+1]
-  torch::Tensor z = torch::conv_transpose2d(x * PerChannel(s), weight,
-                                            /*bias=*/{}, /*stride=*/2);
-  return Blur(z, blur_kernel) * PerChannel(DemodCoefficients(s, weight_sq));
+                                 const torch::Tensor& phase_weight,
+                                 const torch::Tensor& weight_sq) {
+  // [B,4*Cout,H,W] -> [B,Cout,2H,2W]
+  torch::Tensor y = torch::pixel_shuffle(
+      torch::conv2d(x * PerChannel(s), phase_weight, /*bias=*/{},
+                    /*stride=*/1, /*padding=*/1),
+      2);
+  return y * PerChannel(DemodCoefficients(s, weight_sq));
 }
 
 torch::Tensor ModulatedToRgb(const torch::Tensor& x, const torch::Tensor& s,

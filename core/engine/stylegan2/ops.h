@@ -24,17 +24,19 @@ torch::Tensor ModulatedConv3x3(const torch::Tensor& x, const torch::Tensor& s,
                                const torch::Tensor& weight,
                                const torch::Tensor& weight_sq);
 
-// Modulated, demodulated up-conv: transposed conv stride 2 with the
-// spatially flipped taps (weight [Cin,Cout,3,3], IOHW, already flipped),
-// then the 4x4 blur with padding 1. x [B,Cin,H,W] -> [B,Cout,2H,2W].
-torch::Tensor ModulatedUpConv3x3(const torch::Tensor& x, const torch::Tensor& s,
-                                 const torch::Tensor& weight,
-                                 const torch::Tensor& weight_sq,
-                                 const torch::Tensor& blur_kernel);
+// The up-conv of §2.6 (transposed conv stride 2 with the spatially flipped
+// taps, then the 4x4 blur with padding 1) is linear in x, so it equals one
+// 6x6 stride-2 filter, whose four output phases are 3x3 convs of x. This
+// builds them once: hwio [3,3,Cin,Cout] (gain applied), kernel [1,1,4,4]
+// -> [4*Cout,Cin,3,3], channel 4*o + 2*p + q for output pixel (2c+p, 2r+q).
+torch::Tensor UpConvPhaseWeights(const torch::Tensor& hwio,
+                                 const torch::Tensor& kernel);
 
-// Depthwise cross-correlation with kernel [1,1,4,4], zero padding 1:
-// [B,C,2H+1,2W+1] -> [B,C,2H,2W].
-torch::Tensor Blur(const torch::Tensor& z, const torch::Tensor& kernel);
+// Modulated, demodulated up-conv with phase weights from UpConvPhaseWeights:
+// one ordinary 3x3 conv and a pixel shuffle. x [B,Cin,H,W] -> [B,Cout,2H,2W].
+torch::Tensor ModulatedUpConv3x3(const torch::Tensor& x, const torch::Tensor& s,
+                                 const torch::Tensor& phase_weight,
+                                 const torch::Tensor& weight_sq);
 
 // ToRGB: 1x1 modulated conv without demodulation, plus bias.
 // x [B,Cin,H,W], weight [C,Cin,1,1] (gain applied), bias [C].

@@ -49,8 +49,8 @@ StatusOr<Calibration> CalibrateFrameCamera(
   // A typical phone main camera (26 mm equivalent) starts the solver; the
   // tilts of hand-held photos then pin the focal length down.
   const double f0 = 0.75 * std::max(image_size.width, image_size.height);
-  cv::Mat k = (cv::Mat_<double>(3, 3) << f0, 0, 0.5 * image_size.width, 0,
-               f0, 0.5 * image_size.height, 0, 0, 1);
+  cv::Mat k = (cv::Mat_<double>(3, 3) << f0, 0, 0.5 * image_size.width, 0, f0,
+               0.5 * image_size.height, 0, 0, 1);
   cv::Mat distortion = cv::Mat::zeros(1, 5, CV_64F);
   int flags = cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_ASPECT_RATIO |
               cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
@@ -64,8 +64,7 @@ StatusOr<Calibration> CalibrateFrameCamera(
         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100,
                          1e-10));
   } catch (const cv::Exception& e) {
-    return InternalError(std::string("camera calibration failed: ") +
-                         e.what());
+    return InternalError(std::string("camera calibration failed: ") + e.what());
   }
   Calibration result;
   result.camera.k = cv::Matx33d(k);

@@ -54,10 +54,10 @@ cv::Mat SampleCells(const cv::Mat& cells, double cells_left, double cells_top,
 
 cv::Point2d FrameTagCentreUnits(int id) {
   const double p = kFrameTagPitchUnits;
-  if (id <= 4) return {-2 * p + id * p, 2 * p};          // top, left->right
-  if (id <= 8) return {2 * p, 2 * p - (id - 4) * p};     // right, downward
-  if (id <= 12) return {2 * p - (id - 8) * p, -2 * p};   // bottom, r->l
-  return {-2 * p, -2 * p + (id - 12) * p};               // left, upward
+  if (id <= 4) return {-2 * p + id * p, 2 * p};         // top, left->right
+  if (id <= 8) return {2 * p, 2 * p - (id - 4) * p};    // right, downward
+  if (id <= 12) return {2 * p - (id - 8) * p, -2 * p};  // bottom, r->l
+  return {-2 * p, -2 * p + (id - 12) * p};              // left, upward
 }
 
 std::array<cv::Point2d, 4> FrameTagCornersUnits(int id) {
@@ -90,16 +90,17 @@ cv::Mat RenderFramePrint(double px_per_unit, int first_id) {
   for (int id = 0; id < kFrameTagCount; ++id) {
     const cv::Point2d c = FrameTagCentreUnits(id);
     const double half = kTagCells * kCellUnits / 2;
-    const int col0 = int((c.x - half + kFrameSheetUnits / 2) / kCellUnits + 0.5);
-    const int row0 = int((-c.y - half + kFrameSheetUnits / 2) / kCellUnits + 0.5);
+    const int col0 =
+        int((c.x - half + kFrameSheetUnits / 2) / kCellUnits + 0.5);
+    const int row0 =
+        int((-c.y - half + kFrameSheetUnits / 2) / kCellUnits + 0.5);
     cv::Mat tag;
     Tag36h11Cells(first_id + id).convertTo(tag, CV_32F, 1.0 / 255);
     tag.copyTo(cells(cv::Rect(col0, row0, kTagCells, kTagCells)));
   }
   const int side = int(kFrameSheetUnits * px_per_unit + 0.5);
   const double lo = -kFrameSheetUnits / 2;
-  cv::Mat sampled =
-      SampleCells(cells, lo, lo, lo, lo, px_per_unit, side, side);
+  cv::Mat sampled = SampleCells(cells, lo, lo, lo, lo, px_per_unit, side, side);
   cv::Mat print;
   sampled.convertTo(print, CV_8U, 255.0);
   return print;

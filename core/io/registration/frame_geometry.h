@@ -4,16 +4,15 @@
 // y up (towards the row with the letter "A"), z towards the camera.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <array>
+#include <opencv2/core.hpp>
 
 namespace mg {
 
 inline constexpr int kFrameTagCount = 16;
 inline constexpr double kFrameTagSideUnits = 2.0;
 inline constexpr double kFrameTagPitchUnits = 4.0;
-inline constexpr double kFrameExtentUnits = 18.0;  // outer edges of the ring
+inline constexpr double kFrameExtentUnits = 18.0;     // outer edges of the ring
 inline constexpr double kFrameCutoutHalfUnits = 6.0;  // the empty centre
 inline constexpr double kFrameSheetUnits = 22.0;  // print incl. white margin
 

@@ -43,8 +43,7 @@ StatusOr<cv::Mat> ReadPhoto(const std::string& path) {
           ": HEIC/HEIF is not supported; export the photo as JPEG or PNG "
           "(on iPhone: Settings > Camera > Formats > Most Compatible)");
     case PhotoFormat::kUnknown:
-      return InvalidArgumentError("photo " + path +
-                                  ": not a PNG or JPEG file");
+      return InvalidArgumentError("photo " + path + ": not a PNG or JPEG file");
     default:
       break;
   }
@@ -75,7 +74,8 @@ cv::Mat PhotoToGray8(const cv::Mat& photo) {
 
 cv::Mat PhotoToFloatBgr(const cv::Mat& photo) {
   cv::Mat out;
-  photo.convertTo(out, CV_32F, photo.depth() == CV_16U ? 1.0 / 65535 : 1.0 / 255);
+  photo.convertTo(out, CV_32F,
+                  photo.depth() == CV_16U ? 1.0 / 65535 : 1.0 / 255);
   return out;
 }
 

@@ -26,8 +26,7 @@ double SourcePixelsPerOutputPixel(const CameraModel& camera,
   return std::max(cv::norm(px[1] - px[0]), cv::norm(px[2] - px[0]));
 }
 
-double RegionSideInPhotoPixels(const CameraModel& camera,
-                               const FramePose& pose,
+double RegionSideInPhotoPixels(const CameraModel& camera, const FramePose& pose,
                                const PlaneRegion& region) {
   const double h = 0.5 * region.side_cm;
   const auto at = [&](double x, double y) {
@@ -47,7 +46,8 @@ cv::Mat RectifyPlane(const cv::Mat& photo, const CameraModel& camera,
   std::vector<cv::Point3f> world;
   world.reserve(size_t(res) * res);
   for (int i = 0; i < res; ++i) {
-    for (int j = 0; j < res; ++j) world.push_back(RegionPoint(region, j, i, res));
+    for (int j = 0; j < res; ++j)
+      world.push_back(RegionPoint(region, j, i, res));
   }
   const std::vector<cv::Point2f> px = ProjectToPhoto(world, camera, pose);
   cv::Mat map(res, res, CV_32FC2, const_cast<cv::Point2f*>(px.data()));

@@ -20,8 +20,7 @@ struct PlaneRegion {
 // output are low-pass filtered first. Bicubic, clamped to [0, 1] for
 // float input; outside the photo is 0.
 cv::Mat RectifyPlane(const cv::Mat& photo, const CameraModel& camera,
-                     const FramePose& pose, const PlaneRegion& region,
-                     int res);
+                     const FramePose& pose, const PlaneRegion& region, int res);
 
 // Photo pixels per output pixel at the region's centre (the scale at which
 // the photo sees the plane when rectified to `res`).
@@ -30,8 +29,7 @@ double SourcePixelsPerOutputPixel(const CameraModel& camera,
                                   const PlaneRegion& region, int res);
 
 // Photo pixels across the region's side (mean of its 4 projected edges).
-double RegionSideInPhotoPixels(const CameraModel& camera,
-                               const FramePose& pose,
+double RegionSideInPhotoPixels(const CameraModel& camera, const FramePose& pose,
                                const PlaneRegion& region);
 
 }  // namespace mg

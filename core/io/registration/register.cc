@@ -122,11 +122,10 @@ StatusOr<CameraModel> Calibrate(std::vector<PhotoState>& states,
   const cv::Size size(common->first.first, common->first.second);
   for (PhotoState* s : Usable(states)) {
     if (s->size != size) {
-      s->report->reason = "image size " + std::to_string(s->size.width) + "x" +
-                          std::to_string(s->size.height) +
-                          " differs from the other photos (" +
-                          std::to_string(size.width) + "x" +
-                          std::to_string(size.height) + ")";
+      s->report->reason =
+          "image size " + std::to_string(s->size.width) + "x" +
+          std::to_string(s->size.height) + " differs from the other photos (" +
+          std::to_string(size.width) + "x" + std::to_string(size.height) + ")";
     }
   }
   while (true) {
@@ -147,9 +146,9 @@ StatusOr<CameraModel> Calibrate(std::vector<PhotoState>& states,
     if (worst->pose.rms_px <= o.max_reprojection_px) {
       return calibration.camera;
     }
-    worst->report->reason = "reprojection error " +
-                            Fixed(worst->pose.rms_px) + " px over the " +
-                            Fixed(o.max_reprojection_px) + " px limit";
+    worst->report->reason = "reprojection error " + Fixed(worst->pose.rms_px) +
+                            " px over the " + Fixed(o.max_reprojection_px) +
+                            " px limit";
   }
 }
 
@@ -184,11 +183,11 @@ int PoseAndScreen(std::vector<PhotoState>& states, const CameraModel& camera,
   const std::vector<PhotoState*> usable = Usable(states);
   int res = o.full_resolution;
   if (res == 0 && !usable.empty()) {
-    const PhotoState* sharpest = *std::min_element(
-        usable.begin(), usable.end(),
-        [](const PhotoState* a, const PhotoState* b) {
-          return a->blur_cm < b->blur_cm;
-        });
+    const PhotoState* sharpest =
+        *std::min_element(usable.begin(), usable.end(),
+                          [](const PhotoState* a, const PhotoState* b) {
+                            return a->blur_cm < b->blur_cm;
+                          });
     res = std::min(kMaxFullResolution,
                    std::max(16, int(std::lround(sharpest->crop_side_px))));
   }
@@ -232,8 +231,7 @@ StatusOr<RegistrationResult> RegisterPhotos(
     spdlog::info("register: {} — {} frame tags", files[i],
                  result.reports[i].tags_found);
   }
-  MG_ASSIGN_OR_RETURN(CameraModel camera,
-                      Calibrate(states, options, unit_cm));
+  MG_ASSIGN_OR_RETURN(CameraModel camera, Calibrate(states, options, unit_cm));
   const int res = PoseAndScreen(states, camera, options, unit_cm, crop);
 
   std::vector<PhotoState*> usable = Usable(states);

@@ -1,5 +1,6 @@
 // Registration: hand-held flash photos of the AprilTag frame -> a rectified,
-// calibrated capture (shared/reference/capture-frame.md, docs/capture-guide.md).
+// calibrated capture (shared/reference/capture-frame.md,
+// docs/capture-guide.md).
 #pragma once
 
 #include <string>
@@ -12,29 +13,30 @@
 namespace mg {
 
 struct RegistrationOptions {
-  double size_cm = 0;    // measured outer extent of the marker ring
-  double depth_cm = 0;   // material plane below the marker plane
-  int full_resolution = 0;  // 0: crop's pixel size in the sharpest photo, <= 2048
+  double size_cm = 0;   // measured outer extent of the marker ring
+  double depth_cm = 0;  // material plane below the marker plane
+  // 0: the crop's pixel size in the sharpest photo, at most 2048.
+  int full_resolution = 0;
   double crop_fraction = 1024.0 / 1600.0;  // public convention
   double max_reprojection_px = 3.0;
   int min_photos = 3;
-  int min_tags = 12;          // of the 16; fewer: "tags missing"
-  double max_blur_px = 2.0;   // Gaussian sigma at the output resolution
+  int min_tags = 12;         // of the 16; fewer: "tags missing"
+  double max_blur_px = 2.0;  // Gaussian sigma at the output resolution
   TagDetectorKind detector = TagDetectorKind::kAprilTag;
 };
 
 struct PhotoReport {
   std::string file;
   bool used = false;
-  std::string reason;       // why it was dropped
-  int index = -1;           // position in the capture when used
+  std::string reason;  // why it was dropped
+  int index = -1;      // position in the capture when used
   int tags_found = 0;
   double reprojection_px = -1;
   double camera_distance_cm = -1;
   double highlight_u = -1, highlight_v = -1;  // in the rectified crop, [0,1]
-  double blur_px = -1;      // Gaussian sigma at the output resolution
+  double blur_px = -1;  // Gaussian sigma at the output resolution
   double camera_x_cm = 0, camera_y_cm = 0, camera_z_cm = 0;  // world frame
-  bool posed = false;       // camera position and highlight are known
+  bool posed = false;  // camera position and highlight are known
 };
 
 // The jointly calibrated camera (photo pixels, OpenCV's distortion model).

@@ -30,9 +30,8 @@ std::string RegistrationReportJson(const RegistrationResult& result,
       {"size_cm", options.size_cm},
       {"depth_cm", options.depth_cm},
       {"im_size_cm", result.capture.lighting.im_size_cm},
-      {"resolution", result.capture.images.defined()
-                         ? result.capture.resolution()
-                         : 0},
+      {"resolution",
+       result.capture.images.defined() ? result.capture.resolution() : 0},
       {"detector", TagDetectorName(options.detector)},
       {"limits",
        {{"max_reprojection_px", options.max_reprojection_px},

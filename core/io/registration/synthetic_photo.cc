@@ -59,8 +59,7 @@ CameraModel SyntheticCameraModel(const SyntheticCamera& camera) {
   CameraModel model;
   model.k = cv::Matx33d(camera.focal_px, 0, camera.cx, 0, camera.focal_px,
                         camera.cy, 0, 0, 1);
-  model.distortion =
-      (cv::Mat_<double>(1, 5) << camera.k1, camera.k2, 0, 0, 0);
+  model.distortion = (cv::Mat_<double>(1, 5) << camera.k1, camera.k2, 0, 0, 0);
   model.image_size = cv::Size(camera.width, camera.height);
   return model;
 }
@@ -104,8 +103,10 @@ cv::Mat RenderSyntheticPhoto(const SyntheticScene& scene,
     const double fx = gx - x0, fy = gy - y0;
     const cv::Point2f* row0 = &grid_rays[size_t(y0) * gw + x0];
     const cv::Point2f* row1 = row0 + gw;
-    const cv::Point2d top = cv::Point2d(row0[0]) * (1 - fx) + cv::Point2d(row0[1]) * fx;
-    const cv::Point2d bottom = cv::Point2d(row1[0]) * (1 - fx) + cv::Point2d(row1[1]) * fx;
+    const cv::Point2d top =
+        cv::Point2d(row0[0]) * (1 - fx) + cv::Point2d(row0[1]) * fx;
+    const cv::Point2d bottom =
+        cv::Point2d(row1[0]) * (1 - fx) + cv::Point2d(row1[1]) * fx;
     return top * (1 - fy) + bottom * fy;
   };
   const FramePose pose = SyntheticPose(scene, view);
@@ -119,8 +120,7 @@ cv::Mat RenderSyntheticPhoto(const SyntheticScene& scene,
   const double print_half = kFrameSheetUnits / 2 * unit;
   const double print_px_per_cm = kPrintPxPerUnit / unit;
   cv::Mat print_map(h, w, CV_32FC2), material_map(h, w, CV_32FC2);
-  cv::Mat on_material(h, w, CV_8U), shading(h, w, CV_32F),
-      gloss(h, w, CV_32F);
+  cv::Mat on_material(h, w, CV_8U), shading(h, w, CV_32F), gloss(h, w, CV_32F);
   const double ref_dist2 = c.dot(c);
   for (int i = 0; i < h; ++i) {
     for (int j = 0; j < w; ++j) {
@@ -134,8 +134,7 @@ cv::Mat RenderSyntheticPhoto(const SyntheticScene& scene,
       print_map.at<cv::Point2f>(i, j) =
           cv::Point2f(float((p[0] + print_half) * print_px_per_cm - 0.5),
                       float((print_half - p[1]) * print_px_per_cm - 0.5));
-      material_map.at<cv::Point2f>(i, j) =
-          MaterialPixel(scene, p[0], p[1]);
+      material_map.at<cv::Point2f>(i, j) = MaterialPixel(scene, p[0], p[1]);
       // Flash at the camera: cosine over squared distance, and a glossy
       // lobe peaking where the surface mirrors the flash.
       const cv::Vec3d to_cam = c - p;
@@ -201,8 +200,8 @@ cv::Mat RenderSyntheticPhoto(const SyntheticScene& scene,
   return photo;
 }
 
-cv::Mat SyntheticMaterialCrop(const SyntheticScene& scene,
-                              double crop_fraction, int res) {
+cv::Mat SyntheticMaterialCrop(const SyntheticScene& scene, double crop_fraction,
+                              int res) {
   const double side = scene.size_cm * crop_fraction;
   cv::Mat map(res, res, CV_32FC2);
   for (int i = 0; i < res; ++i) {

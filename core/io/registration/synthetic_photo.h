@@ -4,7 +4,6 @@
 #pragma once
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "core/io/registration/calibration.h"
@@ -18,20 +17,20 @@ struct SyntheticCamera {
 };
 
 struct SyntheticView {
-  cv::Vec3d camera_cm;            // capture world frame (material at z = 0)
-  cv::Vec3d target_cm{0, 0, 0};   // the point the camera looks at
-  double roll_deg = 0;            // about the viewing axis
-  double blur_px = 0;             // Gaussian sigma, photo pixels
-  double noise = 0;               // Gaussian sigma, in [0,1] units
-  double vignetting = 0;          // brightness loss at the image corners
-  double highlight = 0.4;         // peak of the material's flash highlight
+  cv::Vec3d camera_cm;           // capture world frame (material at z = 0)
+  cv::Vec3d target_cm{0, 0, 0};  // the point the camera looks at
+  double roll_deg = 0;           // about the viewing axis
+  double blur_px = 0;            // Gaussian sigma, photo pixels
+  double noise = 0;              // Gaussian sigma, in [0,1] units
+  double vignetting = 0;         // brightness loss at the image corners
+  double highlight = 0.4;        // peak of the material's flash highlight
 };
 
 struct SyntheticScene {
-  double size_cm = 17;  // outer extent of the marker ring
-  double depth_cm = 0;  // material below the marker plane
-  cv::Mat material;     // CV_32FC3 BGR, covers the cut-out (12 x 12 units)
-  int first_tag_id = 0;          // another frame when != 0
+  double size_cm = 17;   // outer extent of the marker ring
+  double depth_cm = 0;   // material below the marker plane
+  cv::Mat material;      // CV_32FC3 BGR, covers the cut-out (12 x 12 units)
+  int first_tag_id = 0;  // another frame when != 0
   std::vector<int> hidden_tags;  // ring positions left blank
   SyntheticCamera camera;
   int supersample = 2;  // per axis, box-filtered down
@@ -50,7 +49,7 @@ FramePose SyntheticPose(const SyntheticScene& scene, const SyntheticView& view);
 
 // The material's texture resampled to the registration crop (renderer's
 // pixel convention): what a perfect rectification would return, CV_32FC3.
-cv::Mat SyntheticMaterialCrop(const SyntheticScene& scene,
-                              double crop_fraction, int res);
+cv::Mat SyntheticMaterialCrop(const SyntheticScene& scene, double crop_fraction,
+                              int res);
 
 }  // namespace mg

@@ -3,9 +3,8 @@
 // (corner_matching.h), never by array position.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <array>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -21,7 +20,7 @@ const char* TagDetectorName(TagDetectorKind kind);
 struct TagDetection {
   int id = -1;
   std::array<cv::Point2d, 4> corners;  // image pixels, detector's order
-  cv::Point2d centre;  // intersection of the quad's diagonals
+  cv::Point2d centre;                  // intersection of the quad's diagonals
 };
 
 // Detects tag36h11 markers in an 8-bit grey image (any id, any count).
