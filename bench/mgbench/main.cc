@@ -17,8 +17,8 @@ namespace {
 
 constexpr char kUsage[] = R"(mgbench --out DIR [mode...] [options]
 Modes (any combination; --quick when none is given):
-  --quick        error-vs-time matrix: 64^2 scenes, 32^2 random generator,
-                 every iteration count x0.05 -> DIR/bench.json (+ plots)
+  --quick        error-vs-time matrix: 64^2 scenes and random generator,
+                 every iteration count x0.1 -> DIR/bench.json (+ plots)
   --full         the matrix at 256^2 with the public budgets
   --throughput   per-stage time and GFLOP/s, photos and resolution sweeps
                  -> DIR/throughput.json (--full-size: 256^2 public generator,
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   const int hardware = static_cast<int>(std::thread::hardware_concurrency());
   const int n_threads = *threads > 0 ? *threads : hardware;
   // The quick matrix is tiny tensors, latency-bound: on a shared 2-core
-  // machine one thread ran a 32^2 public job 17x faster than two (see
+  // machine one thread ran a 16^2 public job 17x faster than two (see
   // docs/benchmarks.md), so it is the quick default.
   const int quick_threads = *threads > 0 ? *threads : 1;
 

@@ -64,10 +64,10 @@ Status WriteFile(const std::string& path, const std::string& text) {
 
 MatrixSettings QuickMatrix() {
   MatrixSettings s;
-  s.scale = 0.05;
+  s.scale = 0.1;
   s.scene_resolution = 64;
-  s.generator.resolution = 32;  // photos are resampled to the working 32^2
-  s.generator.max_channels = 16;
+  s.generator.resolution = 64;
+  s.generator.max_channels = 32;
   s.generator.mapping_layers = 2;
   s.generator.vgg = true;
   s.scenes = "manifold-1,glossy,cards-blue";

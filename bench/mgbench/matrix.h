@@ -23,8 +23,8 @@ struct MatrixSettings {
   int threads = 0;
 };
 
-// Quick: 64^2 scenes fitted by a 32^2 random generator (16 channels),
-// 1/20 of every budget.
+// Quick: 64^2 scenes, a 64^2 random generator (32 channels), 1/10 of
+// every budget.
 MatrixSettings QuickMatrix();
 // Full: 256^2 scenes and public budgets on the public-size generator.
 MatrixSettings FullMatrix();
