@@ -172,6 +172,7 @@ Status RunStability(const StabilitySettings& s, const std::string& out_dir) {
     o.iterations = s.iterations;
     o.trial_iterations = std::max(1, s.iterations / 10);
     o.holdout = 2;
+    o.working_resolution = s.resolution;  // per-pixel: the scene's size
     o.cache_dir = out_dir + "/cache";
     const auto t0 = std::chrono::steady_clock::now();
     auto r = Reconstruct(capture, &model, o, nullptr, nullptr);
