@@ -182,7 +182,7 @@ StatusOr<double> JobSeconds(const Setup& u, int trial_iterations, int batch,
   }
   starts.resize(batch);
   LatentProblem run(*u.model().generator, *u.renderer, *u.loss, starts,
-                     u.renderer->light_power(), false);
+                    u.renderer->light_power(), false);
   fs.stage = "optimise";
   fs.start = run.start_names();
   fs.iterations = iterations;
