@@ -39,7 +39,8 @@ constexpr double kAdamFlopPerElement = 12;
 struct Device {
   torch::Device device{torch::kCPU};
   void Sync() const {
-    if (device.is_cuda()) torch::cuda::synchronize();
+    if (device.is_cuda())
+      torch::cuda::synchronize();
   }
   torch::TensorOptions F32() const {
     return torch::TensorOptions().dtype(torch::kFloat32).device(device);
@@ -47,7 +48,7 @@ struct Device {
 };
 
 // Median seconds of `repeats` calls after one warm-up call.
-double TimeIt(const Device& d, int repeats, const std::function<void()>& fn) {
+double TimeIt(const Device &d, int repeats, const std::function<void()> &fn) {
   fn();
   d.Sync();
   std::vector<double> t;
@@ -62,14 +63,14 @@ double TimeIt(const Device& d, int repeats, const std::function<void()>& fn) {
 }
 
 // Forward FLOPs of the synthesis network per sample (convolutions only).
-double GeneratorFlops(const stylegan2::Architecture& a) {
-  const auto& c = a.block_channels;
+double GeneratorFlops(const stylegan2::Architecture &a) {
+  const auto &c = a.block_channels;
   double f = 2.0 * c[0] * c[0] * 9 * 16 + 2.0 * c[0] * a.image_channels * 16;
   for (size_t b = 1; b < c.size(); ++b) {
     const double r = 4 << b;
-    f += 2.0 * c[b - 1] * c[b] * 9 * (r / 2) * (r / 2);  // up-conv
-    f += 2.0 * c[b] * c[b] * 9 * r * r;                  // conv
-    f += 2.0 * c[b] * a.image_channels * r * r;          // ToRGB
+    f += 2.0 * c[b - 1] * c[b] * 9 * (r / 2) * (r / 2); // up-conv
+    f += 2.0 * c[b] * c[b] * 9 * r * r;                 // conv
+    f += 2.0 * c[b] * a.image_channels * r * r;         // ToRGB
   }
   return f;
 }
@@ -82,19 +83,20 @@ double VggFlops(int64_t res) {
                              {256, 256, 16}, {256, 256, 16}, {256, 512, 64},
                              {512, 512, 64}};
   double f = 0;
-  for (const auto& c : convs) f += 2 * c[0] * c[1] * 9 * px / c[2];
+  for (const auto &c : convs)
+    f += 2 * c[0] * c[1] * 9 * px / c[2];
   return f;
 }
 
 // One measurement's pieces: renderer and loss over random target photos.
 struct Setup {
-  const Model* model_ptr = nullptr;
+  const Model *model_ptr = nullptr;
   std::unique_ptr<FlashRenderer> renderer;
   std::unique_ptr<ImageLoss> loss;
-  const Model& model() const { return *model_ptr; }
+  const Model &model() const { return *model_ptr; }
 };
 
-Setup MakeSetup(const Model& model, const Device& d, int views, bool vgg,
+Setup MakeSetup(const Model &model, const Device &d, int views, bool vgg,
                 int64_t res_override = 0) {
   Setup u;
   u.model_ptr = &model;
@@ -110,7 +112,7 @@ Setup MakeSetup(const Model& model, const Device& d, int views, bool vgg,
   return u;
 }
 
-std::vector<LatentStart> Starts(const Model& model, int batch) {
+std::vector<LatentStart> Starts(const Model &model, int batch) {
   std::vector<LatentStart> starts;
   for (int b = 0; b < batch; ++b) {
     LatentStart s = MeanStart(model);
@@ -121,8 +123,8 @@ std::vector<LatentStart> Starts(const Model& model, int batch) {
 }
 
 // Seconds per step of the engine's own latent loop (LatentProblem + RunFit).
-StatusOr<double> LatentIterationSeconds(const Setup& u, int batch, int steps,
-                                        const Device& d) {
+StatusOr<double> LatentIterationSeconds(const Setup &u, int batch, int steps,
+                                        const Device &d) {
   LatentProblem problem(*u.model().generator, *u.renderer, *u.loss,
                         Starts(u.model(), batch), u.renderer->light_power(),
                         false);
@@ -132,7 +134,7 @@ StatusOr<double> LatentIterationSeconds(const Setup& u, int batch, int steps,
   fs.iterations = 1;
   FitContext ctx;
   ctx.job_start = Clock::now();
-  MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status());  // warm-up
+  MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status()); // warm-up
   d.Sync();
   fs.iterations = steps;
   const auto t0 = Clock::now();
@@ -141,7 +143,7 @@ StatusOr<double> LatentIterationSeconds(const Setup& u, int batch, int steps,
   return std::chrono::duration<double>(Clock::now() - t0).count() / steps;
 }
 
-std::string Stage(const std::string& name, double seconds, double flop) {
+std::string Stage(const std::string &name, double seconds, double flop) {
   JsonObject j;
   j.Add("stage", name)
       .Add("seconds", seconds)
@@ -152,17 +154,18 @@ std::string Stage(const std::string& name, double seconds, double flop) {
   return j.str();
 }
 
-std::string JoinArray(const std::vector<std::string>& items) {
+std::string JoinArray(const std::vector<std::string> &items) {
   std::string s = "[";
-  for (size_t i = 0; i < items.size(); ++i) s += (i ? "," : "") + items[i];
+  for (size_t i = 0; i < items.size(); ++i)
+    s += (i ? "," : "") + items[i];
   return s + "]";
 }
 
 // A whole job assembled from the engine's pieces on the device (Reconstruct
 // itself runs on the CPU): trial of both starts batched, then the main run.
-StatusOr<double> JobSeconds(const Setup& u, int trial_iterations, int batch,
+StatusOr<double> JobSeconds(const Setup &u, int trial_iterations, int batch,
                             int iterations, double lr, OptimizerMode mode,
-                            const Device& d) {
+                            const Device &d) {
   const auto t0 = Clock::now();
   std::vector<LatentStart> starts = {MeanStart(u.model())};
   MG_ASSIGN_OR_RETURN(LatentStart spec, SpecularStart(u.model(), ""));
@@ -191,7 +194,7 @@ StatusOr<double> JobSeconds(const Setup& u, int trial_iterations, int batch,
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-}  // namespace
+} // namespace
 
 ThroughputSettings QuickThroughput() {
   ThroughputSettings s;
@@ -211,7 +214,16 @@ ThroughputSettings FullSizeThroughput() {
   return s;
 }
 
-Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
+ThroughputSettings IterationThroughput() {
+  ThroughputSettings s = FullSizeThroughput();
+  s.batch = 1;
+  s.photo_counts.clear();
+  s.resolutions.clear();
+  s.repeats = 3;
+  return s;
+}
+
+Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
   std::filesystem::create_directories(out_dir);
   SetEngineThreads(s.threads);
   const auto bench_start = Clock::now();
@@ -221,7 +233,7 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
   Device d;
   try {
     d.device = torch::Device(s.device);
-  } catch (const c10::Error& e) {
+  } catch (const c10::Error &e) {
     return InvalidArgumentError("--device " + s.device + ": " +
                                 e.what_without_backtrace());
   }
@@ -263,10 +275,11 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
       model.latent_avg = model.latent_avg.to(d.F32());
     if (model.latent_const_w.defined())
       model.latent_const_w = model.latent_const_w.to(d.F32());
-    for (auto& t : model.latent_const_noise) t = t.to(d.F32());
+    for (auto &t : model.latent_const_noise)
+      t = t.to(d.F32());
     out.Add("model", note);
     Setup u = MakeSetup(model, d, s.views, true);
-    const auto& arch = u.model().generator->architecture();
+    const auto &arch = u.model().generator->architecture();
     const int64_t res = arch.resolution;
     const int64_t b = s.batch, n = s.views;
     out.Add("resolution", static_cast<int>(res))
@@ -278,7 +291,8 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
     auto w = u.model().MeanLatent().to(d.F32()).repeat({b, 1, 1});
     w.set_requires_grad(true);
     auto noise = u.model().generator->ZeroNoise(b);
-    for (auto& t : noise) t.set_requires_grad(true);
+    for (auto &t : noise)
+      t.set_requires_grad(true);
     const double gen_s = TimeIt(d, s.repeats, [&] {
       u.model().generator->Synthesis(w, noise).sum().backward();
     });
@@ -289,14 +303,15 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
     const double ren_s = TimeIt(d, s.repeats, [&] {
       GammaEncode(u.renderer->RenderLinear(maps)).sum().backward();
     });
-    stages.push_back(Stage(
-        "renderer", ren_s,
-        kRenderFwdBwdFactor * kRenderFlopPerPixelView * b * n * res * res));
+    stages.push_back(Stage("renderer", ren_s,
+                           kRenderFwdBwdFactor * kRenderFlopPerPixelView * b *
+                               n * res * res));
     auto images =
         torch::rand({b * n, 3, res, res}, d.F32()).set_requires_grad(true);
     const double vgg_s = TimeIt(d, s.repeats, [&] {
       torch::Tensor sum = torch::zeros({}, d.F32());
-      for (const auto& f : u.model().vgg->Extract(images)) sum = sum + f.sum();
+      for (const auto &f : u.model().vgg->Extract(images))
+        sum = sum + f.sum();
       sum.backward();
     });
     stages.push_back(
@@ -304,7 +319,7 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
     std::vector<torch::Tensor> params = noise;
     params.push_back(w);
     int64_t elements = 0;
-    for (auto& p : params) {
+    for (auto &p : params) {
       p.mutable_grad() = torch::randn_like(p);
       elements += p.numel();
     }
@@ -325,10 +340,10 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
         .Add("seconds_mse", it_mse)
         .Add("its_per_s_mse", 1 / it_mse);
     out.Raw("iteration", it.str());
-    std::printf(
-        "latent iteration (batch %lld): %.4f s with VGG (%.2f it/s), "
-        "%.4f s MSE only (%.2f it/s)\n",
-        static_cast<long long>(b), it_vgg, 1 / it_vgg, it_mse, 1 / it_mse);
+    std::printf("latent iteration (batch %lld): %.4f s with VGG (%.2f it/s), "
+                "%.4f s MSE only (%.2f it/s)\n",
+                static_cast<long long>(b), it_vgg, 1 / it_vgg, it_mse,
+                1 / it_mse);
 
     std::vector<std::string> photos;
     for (int views : s.photo_counts) {
@@ -395,7 +410,7 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
                "jobs assembled from LatentProblem + RunFit on the device "
                "(Reconstruct runs on the CPU); specular start derived");
       struct JobSpec {
-        const char* name;
+        const char *name;
         int trial, batch, iterations;
         double lr;
         OptimizerMode mode;
@@ -404,7 +419,7 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
           {"public", scaled(80), 1, scaled(1000), 0.02,
            OptimizerMode::kPublicFreshAdam},
           {"paper", 0, 2, scaled(2000), 0.01, OptimizerMode::kPublicFreshAdam}};
-      for (const auto& j : specs) {
+      for (const auto &j : specs) {
         const double estimate =
             (2 * j.trial + j.batch * j.iterations) / 2.0 * it_vgg;
         if (s.budget_s > 0 && elapsed() + estimate > s.budget_s) {
@@ -422,15 +437,16 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
       }
       out.Raw("job", job.str());
     }
-  } catch (const c10::Error& e) {
+  } catch (const c10::Error &e) {
     return InternalError(std::string("throughput: ") +
                          e.what_without_backtrace());
   }
   out.Add("seconds", elapsed());
   std::ofstream f(out_dir + "/throughput.json");
   f << out.str() << "\n";
-  if (!f) return InternalError("cannot write " + out_dir + "/throughput.json");
+  if (!f)
+    return InternalError("cannot write " + out_dir + "/throughput.json");
   return OkStatus();
 }
 
-}  // namespace mg::bench
+} // namespace mg::bench

@@ -4,9 +4,13 @@
 
 #include <thread>
 
+#include "core/engine/host_allocator.h"
+
 namespace mg {
 void SetEngineThreads(int n) {
-  if (n <= 0) n = static_cast<int>(std::thread::hardware_concurrency());
+  KeepHostMemory();
+  if (n <= 0)
+    n = static_cast<int>(std::thread::hardware_concurrency());
   torch::set_num_threads(n > 0 ? n : 1);
 }
-}  // namespace mg
+} // namespace mg
