@@ -49,8 +49,7 @@ Options:
 std::string DefaultCards() {
   for (const char *p :
        {"samples/cards-blue", MG_BENCH_SOURCE_DIR "/samples/cards-blue"})
-    if (std::filesystem::exists(std::string(p) + "/camera_pos.txt"))
-      return p;
+    if (std::filesystem::exists(std::string(p) + "/camera_pos.txt")) return p;
   return "";
 }
 
@@ -59,7 +58,7 @@ int Fail(const mg::Status &s) {
   return 1;
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char **argv) {
   using namespace mg::bench;
@@ -94,8 +93,7 @@ int main(int argc, char **argv) {
   for (const mg::Status &s :
        {threads.status(), scale.status(), res.status(), channels.status(),
         every.status(), budget.status()})
-    if (!s.ok())
-      return Fail(s);
+    if (!s.ok()) return Fail(s);
   const int hardware = static_cast<int>(std::thread::hardware_concurrency());
   const int n_threads = *threads > 0 ? *threads : hardware;
   // The quick matrix is tiny tensors, latency-bound: on a shared 2-core
@@ -108,72 +106,55 @@ int main(int argc, char **argv) {
                         f.Has("skips");
   if (f.Has("quick") || f.Has("full") || !any_mode) {
     MatrixSettings m = f.Has("full") ? FullMatrix() : QuickMatrix();
-    if (!f.Has("full"))
-      m.generator.vgg = f.Has("vgg");
-    if (*scale > 0)
-      m.scale = *scale;
-    if (*res > 0)
-      m.scene_resolution = m.generator.resolution = *res;
-    if (*gen_res > 0)
-      m.generator.resolution = *gen_res;
-    if (*channels > 0)
-      m.generator.max_channels = *channels;
-    if (*every > 0)
-      m.snapshot_every = *every;
+    if (!f.Has("full")) m.generator.vgg = f.Has("vgg");
+    if (*scale > 0) m.scale = *scale;
+    if (*res > 0) m.scene_resolution = m.generator.resolution = *res;
+    if (*gen_res > 0) m.generator.resolution = *gen_res;
+    if (*channels > 0) m.generator.max_channels = *channels;
+    if (*every > 0) m.snapshot_every = *every;
     m.model_dir = f.Get("model", "");
     m.cards_dir = f.Get("cards", DefaultCards());
     m.scenes = f.Get("scenes", m.scenes);
     m.configs = f.Get("configs", m.configs);
     if (m.configs.empty() && !m.generator.vgg && m.model_dir.empty()) {
       // Without VGG the -novgg variants repeat their base configs.
-      m.configs = "public,public-persistent,paper,paper-persistent,adaptive,"
-                  "perpixel";
+      m.configs =
+          "public,public-persistent,paper,paper-persistent,adaptive,"
+          "perpixel";
     }
     m.threads = f.Has("full") ? n_threads : quick_threads;
-    if (auto s = RunMatrix(m, out); !s.ok())
-      return Fail(s);
+    if (auto s = RunMatrix(m, out); !s.ok()) return Fail(s);
   }
   if (f.Has("throughput")) {
     ThroughputSettings t = f.Has("iteration")   ? IterationThroughput()
                            : f.Has("full-size") ? FullSizeThroughput()
                                                 : QuickThroughput();
-    if (*res > 0)
-      t.generator.resolution = *res;
-    if (*channels > 0)
-      t.generator.max_channels = *channels;
+    if (*res > 0) t.generator.resolution = *res;
+    if (*channels > 0) t.generator.max_channels = *channels;
     t.model_dir = f.Get("model", "");
     t.device = f.Get("device", "cpu");
     t.job = f.Has("job");
     t.budget_s = *budget;
-    if (*scale > 0)
-      t.job_scale = *scale;
+    if (*scale > 0) t.job_scale = *scale;
     t.threads = n_threads;
-    if (auto s = RunThroughput(t, out); !s.ok())
-      return Fail(s);
+    if (auto s = RunThroughput(t, out); !s.ok()) return Fail(s);
   }
   if (f.Has("stability")) {
     StabilitySettings st;
-    if (*res > 0)
-      st.resolution = *res;
-    if (*scale > 0)
-      st.iterations = std::max(1, static_cast<int>(600 * *scale));
+    if (*res > 0) st.resolution = *res;
+    if (*scale > 0) st.iterations = std::max(1, static_cast<int>(600 * *scale));
     st.threads = n_threads;
-    if (auto s = RunStability(st, out); !s.ok())
-      return Fail(s);
+    if (auto s = RunStability(st, out); !s.ok()) return Fail(s);
   }
   if (f.Has("skips")) {
     SkipSettings sk;
     sk.generator = QuickMatrix().generator;
-    if (*scale > 0)
-      sk.scale = *scale;
-    if (*res > 0)
-      sk.resolution = *res;
-    if (*channels > 0)
-      sk.generator.max_channels = *channels;
+    if (*scale > 0) sk.scale = *scale;
+    if (*res > 0) sk.resolution = *res;
+    if (*channels > 0) sk.generator.max_channels = *channels;
     sk.model_dir = f.Get("model", "");
     sk.threads = n_threads;
-    if (auto s = RunSkips(sk, out); !s.ok())
-      return Fail(s);
+    if (auto s = RunSkips(sk, out); !s.ok()) return Fail(s);
   }
   return 0;
 }

@@ -39,8 +39,7 @@ constexpr double kAdamFlopPerElement = 12;
 struct Device {
   torch::Device device{torch::kCPU};
   void Sync() const {
-    if (device.is_cuda())
-      torch::cuda::synchronize();
+    if (device.is_cuda()) torch::cuda::synchronize();
   }
   torch::TensorOptions F32() const {
     return torch::TensorOptions().dtype(torch::kFloat32).device(device);
@@ -68,9 +67,9 @@ double GeneratorFlops(const stylegan2::Architecture &a) {
   double f = 2.0 * c[0] * c[0] * 9 * 16 + 2.0 * c[0] * a.image_channels * 16;
   for (size_t b = 1; b < c.size(); ++b) {
     const double r = 4 << b;
-    f += 2.0 * c[b - 1] * c[b] * 9 * (r / 2) * (r / 2); // up-conv
-    f += 2.0 * c[b] * c[b] * 9 * r * r;                 // conv
-    f += 2.0 * c[b] * a.image_channels * r * r;         // ToRGB
+    f += 2.0 * c[b - 1] * c[b] * 9 * (r / 2) * (r / 2);  // up-conv
+    f += 2.0 * c[b] * c[b] * 9 * r * r;                  // conv
+    f += 2.0 * c[b] * a.image_channels * r * r;          // ToRGB
   }
   return f;
 }
@@ -83,8 +82,7 @@ double VggFlops(int64_t res) {
                              {256, 256, 16}, {256, 256, 16}, {256, 512, 64},
                              {512, 512, 64}};
   double f = 0;
-  for (const auto &c : convs)
-    f += 2 * c[0] * c[1] * 9 * px / c[2];
+  for (const auto &c : convs) f += 2 * c[0] * c[1] * 9 * px / c[2];
   return f;
 }
 
@@ -134,7 +132,7 @@ StatusOr<double> LatentIterationSeconds(const Setup &u, int batch, int steps,
   fs.iterations = 1;
   FitContext ctx;
   ctx.job_start = Clock::now();
-  MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status()); // warm-up
+  MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status());  // warm-up
   d.Sync();
   fs.iterations = steps;
   const auto t0 = Clock::now();
@@ -156,8 +154,7 @@ std::string Stage(const std::string &name, double seconds, double flop) {
 
 std::string JoinArray(const std::vector<std::string> &items) {
   std::string s = "[";
-  for (size_t i = 0; i < items.size(); ++i)
-    s += (i ? "," : "") + items[i];
+  for (size_t i = 0; i < items.size(); ++i) s += (i ? "," : "") + items[i];
   return s + "]";
 }
 
@@ -194,7 +191,7 @@ StatusOr<double> JobSeconds(const Setup &u, int trial_iterations, int batch,
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-} // namespace
+}  // namespace
 
 ThroughputSettings QuickThroughput() {
   ThroughputSettings s;
@@ -275,8 +272,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
       model.latent_avg = model.latent_avg.to(d.F32());
     if (model.latent_const_w.defined())
       model.latent_const_w = model.latent_const_w.to(d.F32());
-    for (auto &t : model.latent_const_noise)
-      t = t.to(d.F32());
+    for (auto &t : model.latent_const_noise) t = t.to(d.F32());
     out.Add("model", note);
     Setup u = MakeSetup(model, d, s.views, true);
     const auto &arch = u.model().generator->architecture();
@@ -291,8 +287,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
     auto w = u.model().MeanLatent().to(d.F32()).repeat({b, 1, 1});
     w.set_requires_grad(true);
     auto noise = u.model().generator->ZeroNoise(b);
-    for (auto &t : noise)
-      t.set_requires_grad(true);
+    for (auto &t : noise) t.set_requires_grad(true);
     const double gen_s = TimeIt(d, s.repeats, [&] {
       u.model().generator->Synthesis(w, noise).sum().backward();
     });
@@ -303,15 +298,14 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
     const double ren_s = TimeIt(d, s.repeats, [&] {
       GammaEncode(u.renderer->RenderLinear(maps)).sum().backward();
     });
-    stages.push_back(Stage("renderer", ren_s,
-                           kRenderFwdBwdFactor * kRenderFlopPerPixelView * b *
-                               n * res * res));
+    stages.push_back(Stage(
+        "renderer", ren_s,
+        kRenderFwdBwdFactor * kRenderFlopPerPixelView * b * n * res * res));
     auto images =
         torch::rand({b * n, 3, res, res}, d.F32()).set_requires_grad(true);
     const double vgg_s = TimeIt(d, s.repeats, [&] {
       torch::Tensor sum = torch::zeros({}, d.F32());
-      for (const auto &f : u.model().vgg->Extract(images))
-        sum = sum + f.sum();
+      for (const auto &f : u.model().vgg->Extract(images)) sum = sum + f.sum();
       sum.backward();
     });
     stages.push_back(
@@ -340,10 +334,10 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
         .Add("seconds_mse", it_mse)
         .Add("its_per_s_mse", 1 / it_mse);
     out.Raw("iteration", it.str());
-    std::printf("latent iteration (batch %lld): %.4f s with VGG (%.2f it/s), "
-                "%.4f s MSE only (%.2f it/s)\n",
-                static_cast<long long>(b), it_vgg, 1 / it_vgg, it_mse,
-                1 / it_mse);
+    std::printf(
+        "latent iteration (batch %lld): %.4f s with VGG (%.2f it/s), "
+        "%.4f s MSE only (%.2f it/s)\n",
+        static_cast<long long>(b), it_vgg, 1 / it_vgg, it_mse, 1 / it_mse);
 
     std::vector<std::string> photos;
     for (int views : s.photo_counts) {
@@ -444,9 +438,8 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
   out.Add("seconds", elapsed());
   std::ofstream f(out_dir + "/throughput.json");
   f << out.str() << "\n";
-  if (!f)
-    return InternalError("cannot write " + out_dir + "/throughput.json");
+  if (!f) return InternalError("cannot write " + out_dir + "/throughput.json");
   return OkStatus();
 }
 
-} // namespace mg::bench
+}  // namespace mg::bench

@@ -14,18 +14,18 @@
 namespace mg::bench {
 
 struct ThroughputSettings {
-  RandomModelSpec generator;  // working resolution = generator's
-  std::string model_dir;      // real model instead of the random one
-  std::string device = "cpu"; // "cuda", "cuda:1", ...
+  RandomModelSpec generator;   // working resolution = generator's
+  std::string model_dir;       // real model instead of the random one
+  std::string device = "cpu";  // "cuda", "cuda:1", ...
   int views = 7;
-  int batch = 2;   // starts per iteration (the two inits)
-  int repeats = 3; // timed calls per measurement (median)
+  int batch = 2;    // starts per iteration (the two inits)
+  int repeats = 3;  // timed calls per measurement (median)
   std::vector<int> photo_counts = {1, 3, 7, 13, 25};
-  int vgg_max_views = 7; // VGG in the photo sweep up to this many
-  std::vector<int> resolutions = {32, 64, 128, 256}; // per-pixel sweep
-  bool job = false;     // also time whole public and paper jobs
-  double job_scale = 1; // on the jobs' iteration counts
-  double budget_s = 0;  // skip job parts that would not fit; 0 = none
+  int vgg_max_views = 7;  // VGG in the photo sweep up to this many
+  std::vector<int> resolutions = {32, 64, 128, 256};  // per-pixel sweep
+  bool job = false;      // also time whole public and paper jobs
+  double job_scale = 1;  // on the jobs' iteration counts
+  double budget_s = 0;   // skip job parts that would not fit; 0 = none
   int threads = 0;
 };
 
@@ -39,4 +39,4 @@ ThroughputSettings IterationThroughput();
 Status RunThroughput(const ThroughputSettings &settings,
                      const std::string &out_dir);
 
-} // namespace mg::bench
+}  // namespace mg::bench

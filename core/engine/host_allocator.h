@@ -10,4 +10,4 @@ namespace mg {
 // Idempotent; a no-op outside glibc. The price is that the process keeps its
 // peak heap until it exits.
 void KeepHostMemory();
-} // namespace mg
+}  // namespace mg

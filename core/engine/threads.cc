@@ -9,8 +9,7 @@
 namespace mg {
 void SetEngineThreads(int n) {
   KeepHostMemory();
-  if (n <= 0)
-    n = static_cast<int>(std::thread::hardware_concurrency());
+  if (n <= 0) n = static_cast<int>(std::thread::hardware_concurrency());
   torch::set_num_threads(n > 0 ? n : 1);
 }
-} // namespace mg
+}  // namespace mg

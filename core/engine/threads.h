@@ -5,4 +5,4 @@
 namespace mg {
 // n <= 0 means all hardware threads.
 void SetEngineThreads(int n);
-} // namespace mg
+}  // namespace mg
