@@ -47,20 +47,20 @@ Options:
 )";
 
 std::string DefaultCards() {
-  for (const char *p :
+  for (const char* p :
        {"samples/cards-blue", MG_BENCH_SOURCE_DIR "/samples/cards-blue"})
     if (std::filesystem::exists(std::string(p) + "/camera_pos.txt")) return p;
   return "";
 }
 
-int Fail(const mg::Status &s) {
+int Fail(const mg::Status& s) {
   std::fprintf(stderr, "mgbench: %s\n", s.ToString().c_str());
   return 1;
 }
 
 }  // namespace
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
   using namespace mg::bench;
   auto flags = Flags::Parse(
       argc, argv,
@@ -73,7 +73,7 @@ int main(int argc, char **argv) {
                  kUsage);
     return 2;
   }
-  const Flags &f = *flags;
+  const Flags& f = *flags;
   if (f.Has("help")) {
     std::printf("%s", kUsage);
     return 0;
@@ -90,7 +90,7 @@ int main(int argc, char **argv) {
   auto gen_res = f.GetInt("gen-res", 0);
   auto every = f.GetInt("snapshot-every", 0);
   auto budget = f.GetDouble("budget-s", 0);
-  for (const mg::Status &s :
+  for (const mg::Status& s :
        {threads.status(), scale.status(), res.status(), channels.status(),
         every.status(), budget.status()})
     if (!s.ok()) return Fail(s);

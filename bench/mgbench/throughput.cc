@@ -47,7 +47,7 @@ struct Device {
 };
 
 // Median seconds of `repeats` calls after one warm-up call.
-double TimeIt(const Device &d, int repeats, const std::function<void()> &fn) {
+double TimeIt(const Device& d, int repeats, const std::function<void()>& fn) {
   fn();
   d.Sync();
   std::vector<double> t;
@@ -62,8 +62,8 @@ double TimeIt(const Device &d, int repeats, const std::function<void()> &fn) {
 }
 
 // Forward FLOPs of the synthesis network per sample (convolutions only).
-double GeneratorFlops(const stylegan2::Architecture &a) {
-  const auto &c = a.block_channels;
+double GeneratorFlops(const stylegan2::Architecture& a) {
+  const auto& c = a.block_channels;
   double f = 2.0 * c[0] * c[0] * 9 * 16 + 2.0 * c[0] * a.image_channels * 16;
   for (size_t b = 1; b < c.size(); ++b) {
     const double r = 4 << b;
@@ -82,19 +82,19 @@ double VggFlops(int64_t res) {
                              {256, 256, 16}, {256, 256, 16}, {256, 512, 64},
                              {512, 512, 64}};
   double f = 0;
-  for (const auto &c : convs) f += 2 * c[0] * c[1] * 9 * px / c[2];
+  for (const auto& c : convs) f += 2 * c[0] * c[1] * 9 * px / c[2];
   return f;
 }
 
 // One measurement's pieces: renderer and loss over random target photos.
 struct Setup {
-  const Model *model_ptr = nullptr;
+  const Model* model_ptr = nullptr;
   std::unique_ptr<FlashRenderer> renderer;
   std::unique_ptr<ImageLoss> loss;
-  const Model &model() const { return *model_ptr; }
+  const Model& model() const { return *model_ptr; }
 };
 
-Setup MakeSetup(const Model &model, const Device &d, int views, bool vgg,
+Setup MakeSetup(const Model& model, const Device& d, int views, bool vgg,
                 int64_t res_override = 0) {
   Setup u;
   u.model_ptr = &model;
@@ -110,7 +110,7 @@ Setup MakeSetup(const Model &model, const Device &d, int views, bool vgg,
   return u;
 }
 
-std::vector<LatentStart> Starts(const Model &model, int batch) {
+std::vector<LatentStart> Starts(const Model& model, int batch) {
   std::vector<LatentStart> starts;
   for (int b = 0; b < batch; ++b) {
     LatentStart s = MeanStart(model);
@@ -121,8 +121,8 @@ std::vector<LatentStart> Starts(const Model &model, int batch) {
 }
 
 // Seconds per step of the engine's own latent loop (LatentProblem + RunFit).
-StatusOr<double> LatentIterationSeconds(const Setup &u, int batch, int steps,
-                                        const Device &d) {
+StatusOr<double> LatentIterationSeconds(const Setup& u, int batch, int steps,
+                                        const Device& d) {
   LatentProblem problem(*u.model().generator, *u.renderer, *u.loss,
                         Starts(u.model(), batch), u.renderer->light_power(),
                         false);
@@ -141,7 +141,7 @@ StatusOr<double> LatentIterationSeconds(const Setup &u, int batch, int steps,
   return std::chrono::duration<double>(Clock::now() - t0).count() / steps;
 }
 
-std::string Stage(const std::string &name, double seconds, double flop) {
+std::string Stage(const std::string& name, double seconds, double flop) {
   JsonObject j;
   j.Add("stage", name)
       .Add("seconds", seconds)
@@ -152,7 +152,7 @@ std::string Stage(const std::string &name, double seconds, double flop) {
   return j.str();
 }
 
-std::string JoinArray(const std::vector<std::string> &items) {
+std::string JoinArray(const std::vector<std::string>& items) {
   std::string s = "[";
   for (size_t i = 0; i < items.size(); ++i) s += (i ? "," : "") + items[i];
   return s + "]";
@@ -160,9 +160,9 @@ std::string JoinArray(const std::vector<std::string> &items) {
 
 // A whole job assembled from the engine's pieces on the device (Reconstruct
 // itself runs on the CPU): trial of both starts batched, then the main run.
-StatusOr<double> JobSeconds(const Setup &u, int trial_iterations, int batch,
+StatusOr<double> JobSeconds(const Setup& u, int trial_iterations, int batch,
                             int iterations, double lr, OptimizerMode mode,
-                            const Device &d) {
+                            const Device& d) {
   const auto t0 = Clock::now();
   std::vector<LatentStart> starts = {MeanStart(u.model())};
   MG_ASSIGN_OR_RETURN(LatentStart spec, SpecularStart(u.model(), ""));
@@ -220,7 +220,7 @@ ThroughputSettings IterationThroughput() {
   return s;
 }
 
-Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
+Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
   std::filesystem::create_directories(out_dir);
   SetEngineThreads(s.threads);
   const auto bench_start = Clock::now();
@@ -230,7 +230,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
   Device d;
   try {
     d.device = torch::Device(s.device);
-  } catch (const c10::Error &e) {
+  } catch (const c10::Error& e) {
     return InvalidArgumentError("--device " + s.device + ": " +
                                 e.what_without_backtrace());
   }
@@ -272,10 +272,10 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
       model.latent_avg = model.latent_avg.to(d.F32());
     if (model.latent_const_w.defined())
       model.latent_const_w = model.latent_const_w.to(d.F32());
-    for (auto &t : model.latent_const_noise) t = t.to(d.F32());
+    for (auto& t : model.latent_const_noise) t = t.to(d.F32());
     out.Add("model", note);
     Setup u = MakeSetup(model, d, s.views, true);
-    const auto &arch = u.model().generator->architecture();
+    const auto& arch = u.model().generator->architecture();
     const int64_t res = arch.resolution;
     const int64_t b = s.batch, n = s.views;
     out.Add("resolution", static_cast<int>(res))
@@ -287,7 +287,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
     auto w = u.model().MeanLatent().to(d.F32()).repeat({b, 1, 1});
     w.set_requires_grad(true);
     auto noise = u.model().generator->ZeroNoise(b);
-    for (auto &t : noise) t.set_requires_grad(true);
+    for (auto& t : noise) t.set_requires_grad(true);
     const double gen_s = TimeIt(d, s.repeats, [&] {
       u.model().generator->Synthesis(w, noise).sum().backward();
     });
@@ -305,7 +305,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
         torch::rand({b * n, 3, res, res}, d.F32()).set_requires_grad(true);
     const double vgg_s = TimeIt(d, s.repeats, [&] {
       torch::Tensor sum = torch::zeros({}, d.F32());
-      for (const auto &f : u.model().vgg->Extract(images)) sum = sum + f.sum();
+      for (const auto& f : u.model().vgg->Extract(images)) sum = sum + f.sum();
       sum.backward();
     });
     stages.push_back(
@@ -313,7 +313,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
     std::vector<torch::Tensor> params = noise;
     params.push_back(w);
     int64_t elements = 0;
-    for (auto &p : params) {
+    for (auto& p : params) {
       p.mutable_grad() = torch::randn_like(p);
       elements += p.numel();
     }
@@ -404,7 +404,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
                "jobs assembled from LatentProblem + RunFit on the device "
                "(Reconstruct runs on the CPU); specular start derived");
       struct JobSpec {
-        const char *name;
+        const char* name;
         int trial, batch, iterations;
         double lr;
         OptimizerMode mode;
@@ -413,7 +413,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
           {"public", scaled(80), 1, scaled(1000), 0.02,
            OptimizerMode::kPublicFreshAdam},
           {"paper", 0, 2, scaled(2000), 0.01, OptimizerMode::kPublicFreshAdam}};
-      for (const auto &j : specs) {
+      for (const auto& j : specs) {
         const double estimate =
             (2 * j.trial + j.batch * j.iterations) / 2.0 * it_vgg;
         if (s.budget_s > 0 && elapsed() + estimate > s.budget_s) {
@@ -431,7 +431,7 @@ Status RunThroughput(const ThroughputSettings &s, const std::string &out_dir) {
       }
       out.Raw("job", job.str());
     }
-  } catch (const c10::Error &e) {
+  } catch (const c10::Error& e) {
     return InternalError(std::string("throughput: ") +
                          e.what_without_backtrace());
   }

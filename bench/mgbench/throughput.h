@@ -36,7 +36,7 @@ ThroughputSettings FullSizeThroughput();
 // work, 13 s on this 2-core machine): stages and whole step, no sweeps.
 ThroughputSettings IterationThroughput();
 
-Status RunThroughput(const ThroughputSettings &settings,
-                     const std::string &out_dir);
+Status RunThroughput(const ThroughputSettings& settings,
+                     const std::string& out_dir);
 
 }  // namespace mg::bench

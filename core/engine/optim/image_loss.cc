@@ -14,10 +14,10 @@ torch::Tensor GammaEncodeLeaky(const torch::Tensor& linear, double leak) {
   return encoded + leak * (linear - clamped - (linear - clamped).detach());
 }
 
-ImageLoss::ImageLoss(torch::Tensor targets,
-                     std::shared_ptr<Vgg19Features> vgg,
+ImageLoss::ImageLoss(torch::Tensor targets, std::shared_ptr<Vgg19Features> vgg,
                      ImageLossOptions options)
-    : targets_(std::move(targets)), vgg_(std::move(vgg)),
+    : targets_(std::move(targets)),
+      vgg_(std::move(vgg)),
       options_(std::move(options)) {
   if (!uses_vgg()) return;
   torch::NoGradGuard no_grad;
@@ -37,29 +37,34 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
     t.total = t.mse;
     return t;
   }
-  const auto& w = phase == Phase::kNoise ? options_.weights_noise
-                                         : options_.weights_wplus;
+  const auto& w =
+      phase == Phase::kNoise ? options_.weights_noise : options_.weights_wplus;
   int64_t views = targets_.size(0);
   torch::Tensor picked;  // [k] view indices, undefined = all
   if (options_.vgg_views > 0 && options_.vgg_views < views) {
-    picked = torch::randperm(views, torch::kLong).narrow(0, 0,
-                                                         options_.vgg_views);
+    picked =
+        torch::randperm(views, torch::kLong).narrow(0, 0, options_.vgg_views);
     renders = renders.index_select(1, picked);
     views = options_.vgg_views;
   }
-  auto features =
-      vgg_->Extract(renders.reshape({batch * views, 3, renders.size(-2),
-                                     renders.size(-1)}));
-  auto sum = torch::zeros({batch}, t.mse.options());
+  auto features = vgg_->Extract(
+      renders.reshape({batch * views, 3, renders.size(-2), renders.size(-1)}));
+  std::vector<torch::Tensor> per_start(batch,
+                                       torch::zeros({}, t.mse.options()));
   for (size_t j = 0; j < features.size(); ++j) {
-    auto target = picked.defined()
-                      ? target_features_[j].index_select(0, picked)
-                      : target_features_[j];
-    auto f = features[j].view({batch, views, -1});
-    auto g = target.view({1, views, -1});
-    sum = sum + w[j] * w[j] * (f - g).pow(2).sum({1, 2});
+    const auto target = picked.defined()
+                            ? target_features_[j].index_select(0, picked)
+                            : target_features_[j];
+    const auto f = features[j].view({batch, views, -1});
+    const auto g = target.view({views, -1});
+    for (int64_t b = 0; b < batch; ++b) {
+      // mse_loss is one fused pass each way; (f - g).pow(2) took four, a
+      // third of a 256^2 step with VGG.
+      per_start[b] = per_start[b] +
+                     w[j] * w[j] * torch::mse_loss(f[b], g, at::Reduction::Sum);
+    }
   }
-  t.vgg = sum / static_cast<double>(views * feature_count_);
+  t.vgg = torch::stack(per_start) / static_cast<double>(views * feature_count_);
   t.total = t.mse + options_.vgg_weight * t.vgg;
   return t;
 }
