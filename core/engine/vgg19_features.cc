@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <cmath>
+
 #include "core/engine/stylegan2/state_dict_layout.h"
 
 namespace mg {
@@ -66,6 +68,19 @@ struct Vgg19Features::Impl {
 Vgg19Features::Vgg19Features(std::unique_ptr<Impl> impl)
     : impl_(std::move(impl)) {}
 Vgg19Features::~Vgg19Features() = default;
+
+std::map<std::string, torch::Tensor> Vgg19Features::RandomStateDict(
+    uint64_t seed, VggConvention convention) {
+  torch::manual_seed(seed);
+  std::map<std::string, torch::Tensor> state;
+  for (const auto& c : kConvs) {
+    const std::string stem = KeyStem(c, convention);
+    state[stem + ".weight"] =
+        torch::randn({c.cout, c.cin, 3, 3}) * std::sqrt(2.0 / (9.0 * c.cin));
+    state[stem + ".bias"] = torch::zeros({c.cout});
+  }
+  return state;
+}
 
 StatusOr<std::shared_ptr<Vgg19Features>> Vgg19Features::FromStateDict(
     const std::map<std::string, torch::Tensor>& state,

@@ -24,6 +24,11 @@ class Vgg19Features {
       const std::map<std::string, torch::Tensor>& state,
       VggConvention convention);
 
+  // He-initialised weights in `convention`'s key layout, zero biases: the
+  // tests' and benchmarks' stand-in for the ImageNet weights.
+  static std::map<std::string, torch::Tensor> RandomStateDict(
+      uint64_t seed, VggConvention convention);
+
   // x: [N,3,H,W] RGB in [0,1] (gamma-encoded renders or photos).
   // Returns the 4 feature maps, input normalisation included.
   std::vector<torch::Tensor> Extract(const torch::Tensor& x) const;

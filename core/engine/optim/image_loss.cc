@@ -49,22 +49,19 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   }
   auto features = vgg_->Extract(
       renders.reshape({batch * views, 3, renders.size(-2), renders.size(-1)}));
-  std::vector<torch::Tensor> per_start(batch,
-                                       torch::zeros({}, t.mse.options()));
+  auto sum = torch::zeros({batch}, t.mse.options());
   for (size_t j = 0; j < features.size(); ++j) {
     const auto target = picked.defined()
                             ? target_features_[j].index_select(0, picked)
                             : target_features_[j];
     const auto f = features[j].view({batch, views, -1});
-    const auto g = target.view({views, -1});
-    for (int64_t b = 0; b < batch; ++b) {
-      // mse_loss is one fused pass each way; (f - g).pow(2) took four, a
-      // third of a 256^2 step with VGG.
-      per_start[b] = per_start[b] +
-                     w[j] * w[j] * torch::mse_loss(f[b], g, at::Reduction::Sum);
-    }
+    const auto g = target.view({1, views, -1}).expand_as(f);
+    // mse_loss's backward is one fused pass; (f - g).pow(2) took three, and
+    // splitting f per start zero-fills a full-size gradient per start.
+    sum = sum +
+          w[j] * w[j] * torch::mse_loss(f, g, at::Reduction::None).sum({1, 2});
   }
-  t.vgg = torch::stack(per_start) / static_cast<double>(views * feature_count_);
+  t.vgg = sum / static_cast<double>(views * feature_count_);
   t.total = t.mse + options_.vgg_weight * t.vgg;
   return t;
 }
