@@ -37,21 +37,31 @@ LatentProblem::LatentProblem(const stylegan2::Generator& generator,
   problem_.alternates = true;
   problem_.maps = [this] { return Maps(); };
   problem_.evaluate = [this](Phase phase) {
-    auto renders = renderer_.RenderLinear(Maps(), light_);
+    auto renders = renderer_.RenderLinear(Maps(phase), light_);
     return loss_(renders, phase);
   };
 }
 
-torch::Tensor LatentProblem::Maps() const {
-  return ClampEncodedMaps(generator_.Synthesis(wplus_, noise_),
-                          RoughnessClamp::kLatent);
+torch::Tensor LatentProblem::Maps(Phase phase) const {
+  // The group a phase does not step is held constant, so backward skips its
+  // gradients (the styles' reductions in the noise phase).
+  const bool w_grad = phase != Phase::kNoise,
+             noise_grad = phase != Phase::kWPlus;
+  std::vector<torch::Tensor> noise = noise_;
+  if (!noise_grad) {
+    for (auto& n : noise) n = n.detach();
+  }
+  return ClampEncodedMaps(
+      generator_.Synthesis(w_grad ? wplus_ : wplus_.detach(), noise),
+      RoughnessClamp::kLatent);
 }
 
 LatentStart LatentProblem::Extract(int64_t b) const {
   LatentStart s;
   s.name = names_[b];
   s.wplus = wplus_.detach().narrow(0, b, 1).clone();
-  for (const auto& n : noise_) s.noise.push_back(n.detach().narrow(0, b, 1).clone());
+  for (const auto& n : noise_)
+    s.noise.push_back(n.detach().narrow(0, b, 1).clone());
   return s;
 }
 

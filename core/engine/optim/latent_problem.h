@@ -16,9 +16,9 @@
 namespace mg {
 
 struct LatentStart {
-  std::string name;                 // "mean", "specular", "random"
-  torch::Tensor wplus;              // [1,L,w]
-  std::vector<torch::Tensor> noise; // per noisy layer [1,1,r,r]
+  std::string name;                  // "mean", "specular", "random"
+  torch::Tensor wplus;               // [1,L,w]
+  std::vector<torch::Tensor> noise;  // per noisy layer [1,1,r,r]
 };
 
 class LatentProblem {
@@ -30,8 +30,9 @@ class LatentProblem {
                 const torch::Tensor& light_power, bool optimize_light);
 
   FitProblem& problem() { return problem_; }
-  torch::Tensor Maps() const;  // [B,9,R,R] clamped encoded maps
-  LatentStart Extract(int64_t b) const;  // detached copy of one start
+  // [B,9,R,R] clamped encoded maps; gradients reach the groups `phase` steps.
+  torch::Tensor Maps(Phase phase = Phase::kJoint) const;
+  LatentStart Extract(int64_t b) const;       // detached copy of one start
   torch::Tensor LightPower(int64_t b) const;  // [3]
   std::string start_names() const;
 
