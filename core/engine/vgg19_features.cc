@@ -116,8 +116,8 @@ StatusOr<std::shared_ptr<Vgg19Features>> Vgg19Features::FromStateDict(
   }
 }
 
-std::vector<torch::Tensor> Vgg19Features::Extract(
-    const torch::Tensor& x) const {
+std::vector<torch::Tensor> Vgg19Features::Extract(const torch::Tensor& x,
+                                                  int depth) const {
   TORCH_CHECK(x.dim() == 4 && x.size(1) == 3,
               "Vgg19Features: input must be [N,3,H,W], got ", x.sizes());
   const bool avg = impl_->convention == VggConvention::kTorchvision;
@@ -126,7 +126,10 @@ std::vector<torch::Tensor> Vgg19Features::Extract(
   for (size_t i = 0; i < std::size(kConvs); ++i) {
     h = torch::relu(torch::conv2d(h, impl_->weights[i], impl_->biases[i],
                                   /*stride=*/1, /*padding=*/1));
-    if (kConvs[i].feature) features.push_back(h);
+    if (kConvs[i].feature) {
+      features.push_back(h);
+      if (static_cast<int>(features.size()) >= depth) break;
+    }
     if (kConvs[i].pool_after) {
       h = avg ? torch::avg_pool2d(h, 2) : torch::max_pool2d(h, 2);
     }

@@ -30,8 +30,10 @@ class Vgg19Features {
       uint64_t seed, VggConvention convention);
 
   // x: [N,3,H,W] RGB in [0,1] (gamma-encoded renders or photos).
-  // Returns the 4 feature maps, input normalisation included.
-  std::vector<torch::Tensor> Extract(const torch::Tensor& x) const;
+  // Returns the first `depth` (1..4) feature maps, input normalisation
+  // included; the layers past the last one asked for are not evaluated.
+  std::vector<torch::Tensor> Extract(const torch::Tensor& x,
+                                     int depth = 4) const;
 
   VggConvention convention() const;
   void To(torch::TensorOptions options);

@@ -86,6 +86,23 @@ TEST(ImageLoss, EachPhaseUsesItsOwnLayerWeights) {
   }
 }
 
+TEST(ImageLoss, TrailingZeroLayerWeightsKeepThePublicValue) {
+  const auto vgg = RandomVgg();
+  const Scene s = RandomScene(1, 2);
+  ImageLossOptions o;
+  o.weights_wplus = {0.5, 0.25, 0, 0};  // VGG stops after relu1_2
+  o.weights_noise = {0, 0, 0, 0};       // no VGG at all in this phase
+  ImageLoss loss(s.targets, vgg, o);
+  const auto encoded = GammaEncode(s.linear[0]);
+  const double expected =
+      PlainVggTerm(*vgg, encoded, s.targets, o.weights_wplus).item<double>();
+  EXPECT_NEAR(loss(s.linear, Phase::kWPlus).vgg[0].item<double>(), expected,
+              1e-5 * expected);
+  const LossTerms noise = loss(s.linear, Phase::kNoise);
+  EXPECT_EQ(noise.vgg[0].item<double>(), 0);
+  EXPECT_EQ(noise.total[0].item<double>(), noise.mse[0].item<double>());
+}
+
 TEST(ImageLoss, WithoutVggTheTotalIsTheMse) {
   const Scene s = RandomScene(1, 2);
   ImageLoss loss(s.targets, nullptr, ImageLossOptions());

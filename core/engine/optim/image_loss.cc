@@ -39,6 +39,16 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   }
   const auto& w =
       phase == Phase::kNoise ? options_.weights_noise : options_.weights_wplus;
+  // Layers past the last weighted one (all of VGG when every weight of the
+  // phase is 0) are not evaluated.
+  int depth = 0;
+  for (size_t j = 0; j < w.size(); ++j)
+    if (w[j] != 0) depth = static_cast<int>(j) + 1;
+  if (depth == 0) {
+    t.vgg = torch::zeros_like(t.mse);
+    t.total = t.mse;
+    return t;
+  }
   int64_t views = targets_.size(0);
   torch::Tensor picked;  // [k] view indices, undefined = all
   if (options_.vgg_views > 0 && options_.vgg_views < views) {
@@ -48,7 +58,8 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
     views = options_.vgg_views;
   }
   auto features = vgg_->Extract(
-      renders.reshape({batch * views, 3, renders.size(-2), renders.size(-1)}));
+      renders.reshape({batch * views, 3, renders.size(-2), renders.size(-1)}),
+      depth);
   auto sum = torch::zeros({batch}, t.mse.options());
   for (size_t j = 0; j < features.size(); ++j) {
     const auto target = picked.defined()
