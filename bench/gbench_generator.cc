@@ -14,6 +14,8 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "core/engine/stylegan2/generator.h"
 #include "core/engine/stylegan2/random_weights.h"
@@ -63,17 +65,6 @@ double SynthesisFlops(const Architecture& a) {
   return flops;
 }
 
-void Inputs(const Generator& g, int64_t batch, bool grad, torch::Tensor* wplus,
-            std::vector<torch::Tensor>* noise) {
-  torch::manual_seed(0);
-  *wplus = (g.MeanLatent().repeat({batch, 1, 1}) +
-            0.3 * torch::randn(
-                      {batch, g.architecture().num_ws, g.architecture().w_dim}))
-               .requires_grad_(grad);
-  *noise = g.ZeroNoise(batch);
-  for (auto& n : *noise) n = torch::randn(n.sizes()).requires_grad_(grad);
-}
-
 void SetThreads() {
   static bool done = false;
   if (done) return;
@@ -83,63 +74,71 @@ void SetThreads() {
   if (n > 0) torch::set_num_threads(n);
 }
 
-void BM_SynthesisForward(benchmark::State& state) {
-  SetThreads();
-  const int which = static_cast<int>(state.range(0));
-  const int64_t batch = state.range(1);
-  auto g = GetGenerator(which);
+// The generator and seeded inputs for a benchmark's {config, batch} args.
+struct Setup {
+  int which = 0;
+  int64_t batch = 0;
+  std::shared_ptr<Generator> g;
   torch::Tensor wplus;
   std::vector<torch::Tensor> noise;
-  Inputs(*g, batch, false, &wplus, &noise);
+};
+
+// `grad`: W+ and the noise maps are leaves that collect gradients.
+Setup MakeSetup(const benchmark::State& state, bool grad) {
+  SetThreads();
+  Setup s;
+  s.which = static_cast<int>(state.range(0));
+  s.batch = state.range(1);
+  s.g = GetGenerator(s.which);
+  const Architecture& a = s.g->architecture();
+  torch::manual_seed(0);
+  s.wplus = (s.g->MeanLatent().repeat({s.batch, 1, 1}) +
+             0.3 * torch::randn({s.batch, a.num_ws, a.w_dim}))
+                .requires_grad_(grad);
+  s.noise = s.g->ZeroNoise(s.batch);
+  for (auto& n : s.noise) n = torch::randn(n.sizes()).requires_grad_(grad);
+  return s;
+}
+
+// `passes`: how many forward passes' worth of FLOPs one iteration runs.
+void Report(const Setup& s, double passes, benchmark::State& state) {
+  state.SetLabel(std::string(ConfigName(s.which)) +
+                 " B=" + std::to_string(s.batch));
+  state.counters["GFLOP/s"] = benchmark::Counter(
+      passes * SynthesisFlops(s.g->architecture()) * s.batch * 1e-9,
+      benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = torch::get_num_threads();
+}
+
+void BM_SynthesisForward(benchmark::State& state) {
+  const Setup s = MakeSetup(state, /*grad=*/false);
   torch::NoGradGuard no_grad;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(g->Synthesis(wplus, noise).data_ptr());
+    benchmark::DoNotOptimize(s.g->Synthesis(s.wplus, s.noise).data_ptr());
   }
-  state.SetLabel(std::string(ConfigName(which)) +
-                 " B=" + std::to_string(batch));
-  state.counters["GFLOP/s"] =
-      benchmark::Counter(SynthesisFlops(g->architecture()) * batch * 1e-9,
-                         benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = torch::get_num_threads();
+  Report(s, 1, state);
 }
 
 void BM_SynthesisForwardBackward(benchmark::State& state) {
-  SetThreads();
-  const int which = static_cast<int>(state.range(0));
-  const int64_t batch = state.range(1);
-  auto g = GetGenerator(which);
-  torch::Tensor wplus;
-  std::vector<torch::Tensor> noise;
-  Inputs(*g, batch, true, &wplus, &noise);
+  Setup s = MakeSetup(state, /*grad=*/true);
   for (auto _ : state) {
-    g->Synthesis(wplus, noise).square().mean().backward();
-    benchmark::DoNotOptimize(wplus.grad().data_ptr());
-    wplus.mutable_grad().reset();
-    for (auto& n : noise) n.mutable_grad().reset();
+    s.g->Synthesis(s.wplus, s.noise).square().mean().backward();
+    benchmark::DoNotOptimize(s.wplus.grad().data_ptr());
+    s.wplus.mutable_grad().reset();
+    for (auto& n : s.noise) n.mutable_grad().reset();
   }
-  state.SetLabel(std::string(ConfigName(which)) +
-                 " B=" + std::to_string(batch));
-  state.counters["GFLOP/s"] =
-      benchmark::Counter(2 * SynthesisFlops(g->architecture()) * batch * 1e-9,
-                         benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = torch::get_num_threads();
+  Report(s, 2, state);
 }
 
-// Args: {config (0 public, 1 tiny), batch}.
-BENCHMARK(BM_SynthesisForward)
-    ->Args({1, 1})
-    ->Args({1, 2})
-    ->Args({0, 1})
-    ->Args({0, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK(BM_SynthesisForwardBackward)
-    ->Args({1, 1})
-    ->Args({1, 2})
-    ->Args({0, 1})
-    ->Args({0, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+// Args: {config (0 public, 1 tiny), batch}, tiny first.
+void ConfigsAndBatches(benchmark::internal::Benchmark* b) {
+  for (int which : {1, 0}) {
+    for (int batch : {1, 2}) b->Args({which, batch});
+  }
+  b->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+BENCHMARK(BM_SynthesisForward)->Apply(ConfigsAndBatches);
+BENCHMARK(BM_SynthesisForwardBackward)->Apply(ConfigsAndBatches);
 
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
 #include "bench/mgbench/configs.h"
 #include "bench/mgbench/curve.h"
@@ -27,47 +28,32 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-struct Measured {
-  std::string label;
-  double seconds = 0;
-  int steps = 0;
-  ViewErrors errors;
-  std::string start, status = "ok";
-};
-
-std::string ToJson(const Measured& m) {
+// One variant of a skip: RunRecord::config is its label.
+std::string ToJson(const RunRecord& r) {
+  const ViewErrors& e = r.final_errors;
   JsonObject j;
-  j.Add("variant", m.label)
-      .Add("status", m.status)
-      .Add("seconds", m.seconds)
-      .Add("steps", m.steps)
-      .Add("start", m.start)
-      .Add("input_rmse", m.errors.input_rmse)
-      .Add("heldout_rmse", m.errors.heldout_rmse)
-      .Add("heldout_ssim", m.errors.heldout_ssim);
+  j.Add("variant", r.config)
+      .Add("status", r.status)
+      .Add("seconds", r.seconds)
+      .Add("steps", r.steps)
+      .Add("start", r.start)
+      .Add("input_rmse", e.input_rmse)
+      .Add("heldout_rmse", e.heldout_rmse)
+      .Add("heldout_ssim", e.heldout_ssim);
   std::printf("    %-28s %7.2f s %5d steps  heldout %.4f  input %.4f %s\n",
-              m.label.c_str(), m.seconds, m.steps, m.errors.heldout_rmse,
-              m.errors.input_rmse, m.start.c_str());
+              r.config.c_str(), r.seconds, r.steps, e.heldout_rmse,
+              e.input_rmse, r.start.c_str());
   std::fflush(stdout);
   return j.str();
 }
 
-Measured Run(const std::string& label, const Scene& scene, ReconstructOptions o,
-             const Model& model, bool vgg, int threads) {
-  BenchConfig c{label, "", o, vgg};
-  RunRecord r = RunCurve(scene, c, &model, 0, threads);
-  Measured m;
-  m.label = label;
-  m.seconds = r.seconds;
-  m.steps = r.steps;
-  m.errors = r.final_errors;
-  m.start = r.start;
-  m.status = r.status;
-  return m;
+RunRecord Run(const std::string& label, const Scene& scene,
+              ReconstructOptions o, const Model& model, bool vgg, int threads) {
+  return RunCurve(scene, {label, "", std::move(o), vgg}, &model, 0, threads);
 }
 
 std::string Group(const std::string& name, const std::string& scene,
-                  const std::vector<Measured>& ms, const std::string& note) {
+                  const std::vector<RunRecord>& ms, const std::string& note) {
   std::string list = "[";
   for (size_t i = 0; i < ms.size(); ++i) list += (i ? "," : "") + ToJson(ms[i]);
   JsonObject j;
@@ -85,8 +71,9 @@ ReconstructOptions Scaled(ReconstructOptions o, double scale) {
 
 // Latent fit from the mean start with noise optimised only at layers whose
 // resolution exceeds `min_noise_res` (0 = all, a huge value = none).
-Measured CoarseNoiseRun(const std::string& label, const Scene& scene,
-                        const Model& model, int iterations, int min_noise_res) {
+RunRecord CoarseNoiseRun(const std::string& label, const Scene& scene,
+                         const Model& model, int iterations,
+                         int min_noise_res) {
   const auto t0 = Clock::now();
   const int64_t n = scene.capture.num_views();
   std::vector<int64_t> fit_idx;
@@ -104,8 +91,8 @@ Measured CoarseNoiseRun(const std::string& label, const Scene& scene,
   std::vector<torch::Tensor> kept;
   for (size_t i = 0; i < noise.size(); ++i)
     if (layers[i] > min_noise_res) kept.push_back(noise[i]);
-  Measured m;
-  m.label = label;
+  RunRecord m;
+  m.config = label;
   m.start = std::to_string(kept.size()) + "/" + std::to_string(noise.size()) +
             " noise layers";
   noise = kept;
@@ -125,7 +112,7 @@ Measured CoarseNoiseRun(const std::string& label, const Scene& scene,
   }
   torch::NoGradGuard ng;
   ViewEvaluator eval(scene);
-  m.errors = eval.Evaluate(lp.Maps());
+  m.final_errors = eval.Evaluate(lp.Maps());
   return m;
 }
 
@@ -176,7 +163,7 @@ Status RunSkips(const SkipSettings& s, const std::string& out_dir) {
   for (const auto& sc : scenes) {
     const bool hl = ShowsHighlights(ResampleImages(sc.capture.images, res));
     std::printf("  %s (highlights: %s)\n", sc.name.c_str(), hl ? "yes" : "no");
-    std::vector<Measured> ms;
+    std::vector<RunRecord> ms;
     for (auto [label, init] : std::vector<std::pair<std::string, InitMode>>{
              {"mean only", InitMode::kMean},
              {"race both (adaptive)", InitMode::kAdaptive},
@@ -202,7 +189,7 @@ Status RunSkips(const SkipSettings& s, const std::string& out_dir) {
     Model with_vgg = model;
     with_vgg.vgg = vgg;
     const Scene& sc = scenes[0];
-    std::vector<Measured> ms;
+    std::vector<RunRecord> ms;
     ReconstructOptions o = Scaled(base, s.scale);
     o.init = InitMode::kMean;
     o.iterations = o.max_iterations;

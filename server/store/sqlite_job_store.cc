@@ -30,10 +30,24 @@ CREATE INDEX IF NOT EXISTS jobs_idem ON jobs (tenant, idempotency_key);
 constexpr char kColumns[] =
     "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos";
 
-class Statement {
+}  // namespace
+
+class SqliteJobStore::Statement {
  public:
-  Statement(sqlite3* db, const std::string& sql) : db_(db) {
+  // Prepares `sql` and binds `args` to ?1, ?2, ...: integers as integers,
+  // strings as text.
+  Statement(sqlite3* db, const std::string& sql,
+            const std::vector<Arg>& args = {})
+      : db_(db) {
     rc_ = sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt_, nullptr);
+    if (rc_ != SQLITE_OK) return;
+    for (size_t i = 0; i < args.size(); ++i) {
+      if (const auto* v = std::get_if<int64_t>(&args[i])) {
+        Bind(static_cast<int>(i + 1), *v);
+      } else {
+        BindText(static_cast<int>(i + 1), std::get<std::string>(args[i]));
+      }
+    }
   }
   ~Statement() { sqlite3_finalize(stmt_); }
   Statement(const Statement&) = delete;
@@ -64,34 +78,32 @@ class Statement {
     return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
   }
   int64_t Int(int col) { return sqlite3_column_int64(stmt_, col); }
+  // The current row of a SELECT of kColumns.
+  Status ReadRecord(JobRecord* r) {
+    r->seq = Int(0);
+    r->tenant = Blob(1);
+    r->idempotency_key = Blob(2);
+    r->cache_key = Blob(3);
+    r->stored_bytes = Int(4);
+    if (!r->job.ParseFromString(Blob(5)) ||
+        !r->raw_photos.ParseFromString(Blob(6))) {
+      return DataLossError("job store: unreadable record at seq " +
+                           std::to_string(r->seq));
+    }
+    return OkStatus();
+  }
+
+ private:
   std::string Blob(int col) {
     const void* data = sqlite3_column_blob(stmt_, col);
     int n = sqlite3_column_bytes(stmt_, col);
     return data ? std::string(static_cast<const char*>(data), n) : "";
   }
-  sqlite3_stmt* get() { return stmt_; }
 
- private:
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
   int rc_;
 };
-
-Status ParseRow(Statement& st, JobRecord* r) {
-  r->seq = st.Int(0);
-  r->tenant = st.Blob(1);
-  r->idempotency_key = st.Blob(2);
-  r->cache_key = st.Blob(3);
-  r->stored_bytes = st.Int(4);
-  if (!r->job.ParseFromString(st.Blob(5)) ||
-      !r->raw_photos.ParseFromString(st.Blob(6))) {
-    return DataLossError("job store: unreadable record at seq " +
-                         std::to_string(r->seq));
-  }
-  return OkStatus();
-}
-
-}  // namespace
 
 StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
     const std::string& path) {
@@ -167,20 +179,13 @@ Status SqliteJobStore::Update(const JobRecord& record) {
 StatusOr<std::vector<JobRecord>> SqliteJobStore::Query(
     const std::string& sql, const std::vector<Arg>& args) {
   std::lock_guard<std::mutex> lock(mu_);
-  Statement st(db_, sql);
+  Statement st(db_, sql, args);
   MG_RETURN_IF_ERROR(st.status());
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (const auto* v = std::get_if<int64_t>(&args[i])) {
-      st.Bind(static_cast<int>(i + 1), *v);
-    } else {
-      st.BindText(static_cast<int>(i + 1), std::get<std::string>(args[i]));
-    }
-  }
   std::vector<JobRecord> out;
   int rc;
   while ((rc = st.Step()) == SQLITE_ROW) {
     JobRecord r;
-    MG_RETURN_IF_ERROR(ParseRow(st, &r));
+    MG_RETURN_IF_ERROR(st.ReadRecord(&r));
     out.push_back(std::move(r));
   }
   if (rc != SQLITE_DONE) {
@@ -189,18 +194,18 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::Query(
   return out;
 }
 
+StatusOr<std::optional<JobRecord>> SqliteJobStore::QueryFirst(
+    const std::string& sql, const std::vector<Arg>& args) {
+  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, Query(sql, args));
+  if (rows.empty()) return std::optional<JobRecord>();
+  return std::optional<JobRecord>(std::move(rows.front()));
+}
+
 StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
                                            const std::vector<Arg>& args) {
   std::lock_guard<std::mutex> lock(mu_);
-  Statement st(db_, sql);
+  Statement st(db_, sql, args);
   MG_RETURN_IF_ERROR(st.status());
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (const auto* v = std::get_if<int64_t>(&args[i])) {
-      st.Bind(static_cast<int>(i + 1), *v);
-    } else {
-      st.BindText(static_cast<int>(i + 1), std::get<std::string>(args[i]));
-    }
-  }
   if (st.Step() != SQLITE_ROW) {
     return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
   }
@@ -209,11 +214,11 @@ StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
 
 StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
   MG_ASSIGN_OR_RETURN(
-      std::vector<JobRecord> rows,
-      Query(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = ?1",
-            {id}));
-  if (rows.empty()) return NotFoundError("job " + id + " not found");
-  return std::move(rows.front());
+      std::optional<JobRecord> row,
+      QueryFirst(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = ?1",
+                 {id}));
+  if (!row) return NotFoundError("job " + id + " not found");
+  return std::move(*row);
 }
 
 StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
@@ -247,9 +252,8 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
 
 Status SqliteJobStore::Delete(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
-  Statement st(db_, "DELETE FROM jobs WHERE id = ?1");
+  Statement st(db_, "DELETE FROM jobs WHERE id = ?1", {id});
   MG_RETURN_IF_ERROR(st.status());
-  st.BindText(1, id);
   return st.StepDone();
 }
 
@@ -276,26 +280,18 @@ StatusOr<int64_t> SqliteJobStore::StoredBytes(const std::string& tenant) {
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::FindByIdempotencyKey(
     const std::string& tenant, const std::string& key) {
-  MG_ASSIGN_OR_RETURN(
-      std::vector<JobRecord> rows,
-      Query(std::string("SELECT ") + kColumns +
-                " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2 "
-                "ORDER BY seq LIMIT 1",
-            {tenant, key}));
-  if (rows.empty()) return std::optional<JobRecord>();
-  return std::optional<JobRecord>(std::move(rows.front()));
+  return QueryFirst(std::string("SELECT ") + kColumns +
+                        " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2 "
+                        "ORDER BY seq LIMIT 1",
+                    {tenant, key});
 }
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::FindSucceeded(
     const std::string& tenant, const std::string& cache_key) {
-  MG_ASSIGN_OR_RETURN(
-      std::vector<JobRecord> rows,
-      Query(std::string("SELECT ") + kColumns +
-                " FROM jobs WHERE tenant = ?1 AND cache_key = ?2 AND "
-                "state = ?3 ORDER BY seq DESC LIMIT 1",
-            {tenant, cache_key, static_cast<int64_t>(pb::SUCCEEDED)}));
-  if (rows.empty()) return std::optional<JobRecord>();
-  return std::optional<JobRecord>(std::move(rows.front()));
+  return QueryFirst(std::string("SELECT ") + kColumns +
+                        " FROM jobs WHERE tenant = ?1 AND cache_key = ?2 AND "
+                        "state = ?3 ORDER BY seq DESC LIMIT 1",
+                    {tenant, cache_key, static_cast<int64_t>(pb::SUCCEEDED)});
 }
 
 }  // namespace mg::server

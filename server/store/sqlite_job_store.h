@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -34,12 +35,18 @@ class SqliteJobStore : public JobStore {
       const std::string& tenant, const std::string& cache_key) override;
 
  private:
+  // A prepared statement, defined in the .cc; nested so that it may bind Args.
+  class Statement;
+  using Arg = std::variant<int64_t, std::string>;
+
   explicit SqliteJobStore(sqlite3* db) : db_(db) {}
   Status Exec(const std::string& sql);
-  using Arg = std::variant<int64_t, std::string>;
   // Runs a SELECT of the record columns; `args` bind to ?1, ?2, ...
   StatusOr<std::vector<JobRecord>> Query(const std::string& sql,
                                          const std::vector<Arg>& args);
+  // Query's first row, if any.
+  StatusOr<std::optional<JobRecord>> QueryFirst(const std::string& sql,
+                                                const std::vector<Arg>& args);
   StatusOr<int64_t> QueryInt(const std::string& sql,
                              const std::vector<Arg>& args);
 

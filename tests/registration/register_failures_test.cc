@@ -13,17 +13,11 @@ namespace mg {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::OptionsFor;
 using testing::PatternViews;
 using testing::TempDir;
 using testing::TestScene;
 using testing::WritePhoto;
-
-RegistrationOptions OptionsFor(const SyntheticScene& scene) {
-  RegistrationOptions o;
-  o.size_cm = scene.size_cm;
-  o.depth_cm = scene.depth_cm;
-  return o;
-}
 
 void WriteBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
@@ -32,8 +26,7 @@ void WriteBytes(const std::string& path, const std::string& bytes) {
 // Four good photos interleaved with one of each failure: the good ones are
 // renumbered 0..3 in input order, each bad one names its reason.
 TEST(RegisterPhotos, DropsUnusablePhotosWithReasons) {
-  SyntheticScene scene = TestScene();
-  scene.supersample = 1;
+  const SyntheticScene scene = TestScene();
   const std::vector<SyntheticView> views = PatternViews(4);
   const std::string dir = TempDir("drops");
   std::vector<std::string> files;
@@ -84,8 +77,7 @@ TEST(RegisterPhotos, DropsUnusablePhotosWithReasons) {
 // A photo from a different camera (stronger distortion) cannot share the
 // calibration: its reprojection error exceeds the limit.
 TEST(RegisterPhotos, DropsPhotoThatDisagreesWithTheCalibration) {
-  SyntheticScene scene = TestScene();
-  scene.supersample = 1;
+  const SyntheticScene scene = TestScene();
   const std::vector<SyntheticView> views = PatternViews(5);
   const std::string dir = TempDir("reprojection");
   std::vector<std::string> files;
@@ -108,7 +100,6 @@ TEST(RegisterPhotos, DropsPhotoThatDisagreesWithTheCalibration) {
 
 TEST(RegisterPhotos, WrongFrameIsTooFewWithReason) {
   SyntheticScene scene = TestScene();
-  scene.supersample = 1;
   scene.first_tag_id = 20;
   const std::string dir = TempDir("wrong_ids");
   std::vector<std::string> files;
@@ -125,8 +116,7 @@ TEST(RegisterPhotos, WrongFrameIsTooFewWithReason) {
 }
 
 TEST(RegisterPhotos, TooFewPhotosIsAnError) {
-  SyntheticScene scene = TestScene();
-  scene.supersample = 1;
+  const SyntheticScene scene = TestScene();
   const std::string dir = TempDir("too_few");
   const std::vector<std::string> files = {
       WritePhoto(dir, "a.png", scene, PatternViews(2)[0]),

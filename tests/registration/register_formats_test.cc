@@ -13,6 +13,7 @@
 namespace mg {
 namespace {
 
+using testing::OptionsFor;
 using testing::PatternViews;
 using testing::TempDir;
 using testing::TestScene;
@@ -49,8 +50,7 @@ TEST(PhotoIo, HonoursExifOrientation) {
 }
 
 TEST(RegisterPhotos, AcceptsJpeg16BitPngAndExifRotation) {
-  SyntheticScene scene = TestScene();
-  scene.supersample = 1;
+  const SyntheticScene scene = TestScene();
   const std::vector<SyntheticView> views = PatternViews(3);
   const std::string dir = TempDir("formats");
   std::vector<std::string> files = {dir + "/a.jpg", dir + "/b.png",
@@ -63,10 +63,7 @@ TEST(RegisterPhotos, AcceptsJpeg16BitPngAndExifRotation) {
   RenderSyntheticPhoto(scene, views[2]).convertTo(photo8, CV_8U, 255.0);
   WriteExifRotatedJpeg(files[2], photo8);
 
-  RegistrationOptions options;
-  options.size_cm = scene.size_cm;
-  options.depth_cm = scene.depth_cm;
-  const auto result = RegisterPhotos(files, options);
+  const auto result = RegisterPhotos(files, OptionsFor(scene));
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   EXPECT_EQ(result->capture.num_views(), 3);
   for (int i = 0; i < 3; ++i) {

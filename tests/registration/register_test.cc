@@ -14,17 +14,11 @@
 namespace mg {
 namespace {
 
+using testing::OptionsFor;
 using testing::PatternViews;
 using testing::TempDir;
 using testing::TestScene;
 using testing::WritePhoto;
-
-RegistrationOptions OptionsFor(const SyntheticScene& scene) {
-  RegistrationOptions o;
-  o.size_cm = scene.size_cm;
-  o.depth_cm = scene.depth_cm;
-  return o;
-}
 
 cv::Mat TensorToGray(const torch::Tensor& chw) {  // [3,H,W] RGB
   const torch::Tensor hwc = chw.permute({1, 2, 0}).contiguous();

@@ -54,4 +54,11 @@ std::string WritePhoto(const std::string& dir, const std::string& name,
   return path;
 }
 
+RegistrationOptions OptionsFor(const SyntheticScene& scene) {
+  RegistrationOptions options;
+  options.size_cm = scene.size_cm;
+  options.depth_cm = scene.depth_cm;
+  return options;
+}
+
 }  // namespace mg::testing

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "core/io/registration/register.h"
 #include "core/io/registration/synthetic_photo.h"
 
 namespace mg::testing {
@@ -23,5 +24,8 @@ std::vector<SyntheticView> PatternViews(int count);
 // returns the path.
 std::string WritePhoto(const std::string& dir, const std::string& name,
                        const SyntheticScene& scene, const SyntheticView& view);
+
+// Registration options for photos of the scene's frame (its size and depth).
+RegistrationOptions OptionsFor(const SyntheticScene& scene);
 
 }  // namespace mg::testing

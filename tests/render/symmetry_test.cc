@@ -8,8 +8,6 @@
 namespace mg {
 namespace {
 
-using torch::indexing::Slice;
-
 constexpr int64_t kRes = 12;
 constexpr double kSize = 7;
 
