@@ -44,7 +44,7 @@ endif()
 # mgloadtest: N gRPC clients submitting and watching against a local server.
 if(NOT MG_ENGINE_ONLY)
   add_executable(mgloadtest ${CMAKE_CURRENT_SOURCE_DIR}/loadtest/main.cc)
-  target_link_libraries(mgloadtest PRIVATE mg_proto CLI11::CLI11)
+  target_link_libraries(mgloadtest PRIVATE mg_client mg_proto CLI11::CLI11)
 endif()
 
 # Google Benchmark suite of the generator (forward, forward + backward).

@@ -10,6 +10,7 @@
 
 #include "client/exit_codes.h"
 #include "client/output.h"
+#include "client/upload.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "materialgan/v1/materialgan.grpc.pb.h"
 
@@ -19,7 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr size_t kChunkBytes = 1 << 20;
 const std::set<std::string> kCalibration = {
     "camera_pos.txt", "light_pos.txt", "image_size.txt", "light_power.txt"};
 
@@ -143,34 +143,23 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
     return kExitUsage;
   }
 
+  // A file that changed since it was measured is sent as it is now; the
+  // server rejects the mismatch with the declared size.
+  std::vector<std::ifstream> streams;
+  std::vector<UploadFile> uploads;
+  streams.reserve(files.size());  // uploads point into it
+  for (const fs::path& f : files) {
+    streams.emplace_back(f, std::ios::binary);
+    if (!streams.back()) {
+      std::cerr << "mgclient: cannot read " << f << "\n";
+      return kExitUsage;
+    }
+    uploads.push_back({f.filename().string(), &streams.back()});
+  }
   auto stub = pb::MaterialGan::NewStub(c.channel());
   auto ctx = c.Context(false);
   pb::Job job;
-  auto writer = stub->SubmitJob(ctx.get(), &job);
-  pb::SubmitJobRequest request;
-  *request.mutable_header() = header;
-  bool open = writer->Write(request);
-  std::string buffer(kChunkBytes, '\0');
-  for (size_t i = 0; open && i < files.size(); ++i) {
-    std::ifstream in(files[i], std::ios::binary);
-    int64_t offset = 0;
-    const int64_t size = header.files(static_cast<int>(i)).size();
-    while (open && offset < size) {
-      in.read(buffer.data(), buffer.size());
-      std::streamsize n = in.gcount();
-      if (n <= 0) break;  // the file shrank; the server reports it
-      request.Clear();
-      pb::FileChunk* chunk = request.mutable_chunk();
-      chunk->set_name(files[i].filename().string());
-      chunk->set_offset(offset);
-      chunk->set_data(buffer.data(), static_cast<size_t>(n));
-      offset += n;
-      chunk->set_last(offset >= size);
-      open = writer->Write(request);
-    }
-  }
-  writer->WritesDone();
-  grpc::Status s = writer->Finish();
+  grpc::Status s = Upload(stub.get(), ctx.get(), header, uploads, &job);
   if (!s.ok()) return Fail(s, "submit");
   if (json) {
     std::cout << ToJsonLine(job) << std::endl;

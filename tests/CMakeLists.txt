@@ -14,6 +14,9 @@ foreach(dir ${MG_TEST_DIRS})
       if(TARGET mg_service AND area MATCHES "^(service|deploy)$")
         target_link_libraries(test_${area} PRIVATE mg_service)
       endif()
+      if(area STREQUAL "service")
+        target_link_libraries(test_${area} PRIVATE mg_client)
+      endif()
       target_precompile_headers(test_${area} REUSE_FROM mg_engine)
       target_compile_definitions(test_${area} PRIVATE
         MG_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

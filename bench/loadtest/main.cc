@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "client/upload.h"
 #include "materialgan/v1/materialgan.grpc.pb.h"
 
 namespace {
@@ -76,29 +77,11 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
   header.mutable_options()->set_iterations(c.iterations);
   header.mutable_options()->set_working_resolution(c.resolution);
   if (!c.allow_cache) header.mutable_options()->set_seed(seed);
-  for (const auto& [name, bytes] : files) {
-    pb::FileInfo* f = header.add_files();
-    f->set_name(name);
-    f->set_size(static_cast<int64_t>(bytes.size()));
-  }
   pb::Job job;
   grpc::Status s;
   {
     auto ctx = Context(c);
-    auto writer = stub->SubmitJob(ctx.get(), &job);
-    pb::SubmitJobRequest req;
-    *req.mutable_header() = header;
-    bool open = writer->Write(req);
-    for (const auto& [name, bytes] : files) {
-      if (!open) break;
-      req.Clear();
-      req.mutable_chunk()->set_name(name);
-      req.mutable_chunk()->set_data(bytes);
-      req.mutable_chunk()->set_last(true);
-      open = writer->Write(req);
-    }
-    writer->WritesDone();
-    s = writer->Finish();
+    s = mg::client::UploadBytes(stub, ctx.get(), header, files, &job);
   }
   double accept = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!s.ok()) {

@@ -134,11 +134,14 @@ StatusOr<double> LatentIterationSeconds(const Setup& u, int batch, int steps,
   ctx.job_start = Clock::now();
   MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status());  // warm-up
   d.Sync();
-  fs.iterations = steps;
+  // Alternate every step, so an even count averages W+ and noise steps.
+  fs.phase_steps = 1;
+  fs.iterations = 2 * ((steps + 1) / 2);
   const auto t0 = Clock::now();
   MG_RETURN_IF_ERROR(RunFit(problem.problem(), fs, ctx).status());
   d.Sync();
-  return std::chrono::duration<double>(Clock::now() - t0).count() / steps;
+  return std::chrono::duration<double>(Clock::now() - t0).count() /
+         fs.iterations;
 }
 
 std::string Stage(const std::string& name, double seconds, double flop) {

@@ -19,11 +19,3 @@ spec:
     - port: metrics
       path: /metrics
       interval: 15s
-      # As in deploy/prometheus/prometheus.yml: mg_job_loss's "job" label (the
-      # job id) arrives as exported_job; move it to job_id.
-      metricRelabelings:
-        - sourceLabels: [exported_job]
-          regex: (.+)
-          targetLabel: job_id
-        - regex: exported_job
-          action: labeldrop

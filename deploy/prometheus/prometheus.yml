@@ -13,12 +13,3 @@ scrape_configs:
     metrics_path: /metrics
     static_configs:
       - targets: ["mgserver:9464"]
-    # mg_job_loss carries the job id in a label named "job", which Prometheus
-    # reserves for the scrape job and renames to exported_job; keep the scrape
-    # job in "job" and move the id to "job_id".
-    metric_relabel_configs:
-      - source_labels: [exported_job]
-        regex: (.+)
-        target_label: job_id
-      - regex: exported_job
-        action: labeldrop

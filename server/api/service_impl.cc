@@ -23,8 +23,29 @@ namespace mg::server {
 namespace fs = std::filesystem;
 
 namespace {
+
 constexpr size_t kDownloadChunk = 1 << 20;
 constexpr int kDefaultPageSize = 50, kMaxPageSize = 500;
+
+// Identical submissions share one result. The key is per tenant (one tenant
+// never sees another's results) and, for jobs that use the model, per model
+// files, so that upgraded weights never answer with the old weights' result;
+// per-pixel results do not depend on the model and survive an upgrade.
+std::string CacheKey(const JobRecord& r, const std::string& content_hash,
+                     const std::string& model_fingerprint) {
+  Sha256 key;
+  key.Update(r.tenant);
+  key.Update("\0", 1);
+  std::string opts;
+  r.job.options().SerializeToString(&opts);
+  key.Update(opts);
+  key.Update(r.job.raw_photos() ? r.raw_photos.SerializeAsString()
+                                : std::string("registered"));
+  key.Update(content_hash);
+  if (NeedsModel(r.job.options())) key.Update(model_fingerprint);
+  return key.HexDigest();
+}
+
 }  // namespace
 
 std::string NewJobId() {
@@ -113,7 +134,7 @@ Status MaterialGanService::Submit(
   }
   const pb::SubmitHeader header = request.header();
   MG_RETURN_IF_ERROR(ValidateJobOptions(header.options()));
-  if (NeedsModel(header.options()) && !d_.has_model) {
+  if (NeedsModel(header.options()) && d_.model_fingerprint.empty()) {
     return FailedPreconditionError(
         "method materialgan needs a model and this server has none (start "
         "mgserver with --model); or submit with method perpixel");
@@ -172,18 +193,7 @@ Status MaterialGanService::Submit(
   job.set_input_bytes(upload.received_bytes());
   job.set_created_unix_ms(NowUnixMs());
   job.set_raw_photos(header.has_raw_photos());
-  {
-    Sha256 key;  // per tenant: one tenant never sees another's results
-    key.Update(tenant);
-    key.Update("\0", 1);
-    std::string opts;
-    job.options().SerializeToString(&opts);
-    key.Update(opts);
-    key.Update(header.has_raw_photos() ? r.raw_photos.SerializeAsString()
-                                       : std::string("registered"));
-    key.Update(upload.ContentHash());
-    r.cache_key = key.HexDigest();
-  }
+  r.cache_key = CacheKey(r, upload.ContentHash(), d_.model_fingerprint);
 
   const JobPaths paths = PathsFor(d_.config->data_dir, id);
   MG_RETURN_IF_ERROR(MakeDirs(paths.dir));

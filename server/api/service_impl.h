@@ -21,7 +21,9 @@ struct ServiceDeps {
   ServiceMetrics* metrics;
   Scheduler* scheduler;
   const TokenAuth* auth;
-  bool has_model;
+  // The loaded model's files, one "role sha256" line each (generator
+  // first); empty when the server has no model (per-pixel only).
+  std::string model_fingerprint;
 };
 
 class MaterialGanService final : public pb::MaterialGan::Service {

@@ -1,7 +1,5 @@
 #include "server/app/server_app.h"
 
-#include <filesystem>
-
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -9,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <condition_variable>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -98,6 +97,16 @@ class RetentionSweeper {
   std::thread thread_;
 };
 
+// Every file of the model, not only the generator: latent files and VGG
+// weights change materialgan results too.
+std::string ModelFingerprint(const Model& model) {
+  std::string fingerprint;
+  for (const ManifestEntry& e : model.manifest) {
+    fingerprint += e.role + " " + e.sha256 + "\n";
+  }
+  return fingerprint;
+}
+
 }  // namespace
 
 void BlockShutdownSignals() {
@@ -143,9 +152,10 @@ int RunServer(const ServerConfig& config) {
   if (!config.model.empty() &&
       std::filesystem::is_directory(config.model, model_ec) &&
       std::filesystem::is_empty(config.model, model_ec)) {
-    spdlog::warn("model directory {} is empty: only method perpixel is "
-                 "available until materialgan.pth is added",
-                 config.model);
+    spdlog::warn(
+        "model directory {} is empty: only method perpixel is "
+        "available until materialgan.pth is added",
+        config.model);
   } else if (!config.model.empty()) {
     auto loaded = LoadModel(config.model);
     if (!loaded.ok()) {
@@ -177,8 +187,13 @@ int RunServer(const ServerConfig& config) {
     return 1;
   }
 
-  ServiceDeps deps{&config, store.get(),     &hub, &metrics, &scheduler,
-                   &auth,   model != nullptr};
+  ServiceDeps deps{&config,
+                   store.get(),
+                   &hub,
+                   &metrics,
+                   &scheduler,
+                   &auth,
+                   model ? ModelFingerprint(*model) : ""};
   MaterialGanService service(deps);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

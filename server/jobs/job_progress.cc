@@ -6,9 +6,11 @@
 namespace mg::server {
 
 namespace {
-// The engine's messages are notes ("fitting 7 views at 64x64") or warnings;
-// warnings say so or report a non-finite recovery.
-bool IsWarning(std::string message) {
+// The engine's messages are notes ("fitting 7 views at 64x64"), warnings
+// (they say so or report a non-finite recovery) and, on the final "done"
+// event, the summary JSON, whose "nonfinite_events" key is no warning.
+bool IsWarning(const std::string& stage, std::string message) {
+  if (stage == "done") return false;
   std::transform(message.begin(), message.end(), message.begin(),
                  [](unsigned char c) { return std::tolower(c); });
   return message.rfind("warning", 0) == 0 ||
@@ -41,7 +43,7 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
   if (e.eta_seconds > 0) latest_eta_->store(e.eta_seconds);
 
   pb::JobEvent ev;
-  ev.set_kind(IsWarning(e.message) ? pb::WARNING : pb::PROGRESS);
+  ev.set_kind(IsWarning(e.stage, e.message) ? pb::WARNING : pb::PROGRESS);
   ev.set_state(pb::RUNNING);
   ev.set_stage(e.stage);
   ev.set_start(e.start);

@@ -101,14 +101,16 @@ prom::Histogram& ServiceMetrics::stage_duration(const std::string& stage) {
   return stage_duration_.Add({{"stage", stage}}, kJobBuckets);
 }
 
-void ServiceMetrics::SetJobLoss(const std::string& job, const std::string& term,
-                                double value) {
-  job_loss_.Add({{"job", job}, {"term", term}}).Set(value);
+// "job_id", not "job": Prometheus sets "job" to the scrape job on every
+// series and would rename ours to exported_job.
+void ServiceMetrics::SetJobLoss(const std::string& job_id,
+                                const std::string& term, double value) {
+  job_loss_.Add({{"job_id", job_id}, {"term", term}}).Set(value);
 }
 
-void ServiceMetrics::ClearJobLoss(const std::string& job) {
+void ServiceMetrics::ClearJobLoss(const std::string& job_id) {
   for (const char* term : {"mse", "vgg", "total"}) {
-    job_loss_.Remove({{"job", job}, {"term", term}});
+    job_loss_.Remove({{"job_id", job_id}, {"term", term}});
   }
 }
 

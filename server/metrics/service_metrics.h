@@ -34,9 +34,9 @@ class ServiceMetrics {
     return grpc_requests_.Add({{"method", method}, {"code", code}});
   }
   prom::Counter& upload_bytes() { return upload_bytes_; }
-  void SetJobLoss(const std::string& job, const std::string& term,
+  void SetJobLoss(const std::string& job_id, const std::string& term,
                   double value);
-  void ClearJobLoss(const std::string& job);
+  void ClearJobLoss(const std::string& job_id);
 
  private:
   prom::Registry registry_;

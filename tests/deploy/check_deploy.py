@@ -675,6 +675,11 @@ def family(series):
 
 
 def check_promql():
+    # Prometheus overwrites these on every scraped series (a metric's own
+    # "job" becomes exported_job), so no server metric may use them.
+    for metric, spec in METRICS.items():
+        expect(not set(spec["labels"]) & TARGET_LABELS,
+               f"contract: {metric} uses target label(s) {sorted(set(spec['labels']) & TARGET_LABELS)}")
     relabelled = {r["targetLabel"] for r in job_relabelling() if "targetLabel" in r}
     queries = dashboard_queries() + alert_queries()
     with tempfile.NamedTemporaryFile("w", suffix=".yml", delete=False) as rules:
@@ -723,9 +728,8 @@ def check_live(metrics_file):
         expect(types.get(metric) == spec["type"],
                f"/metrics: {metric} has TYPE {types.get(metric)}, contract says {spec['type']}")
         series = samples.get(metric + ("_count" if spec["type"] == "histogram" else ""), [])
-        if metric == "mg_job_loss":
-            continue  # series exist only while jobs run
-        expect(series, f"/metrics: {metric} has no samples at start-up")
+        # mg_job_loss has series only while jobs run.
+        expect(series or metric == "mg_job_loss", f"/metrics: {metric} has no samples at start-up")
         for labels in series:
             expect(set(labels) == set(spec["labels"]),
                    f"/metrics: {metric} has labels {sorted(labels)}, contract says {spec['labels']}")

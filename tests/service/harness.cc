@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "client/upload.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace mg::testing {
@@ -205,31 +207,20 @@ void WriteSyntheticCapture(const std::string& dir, int n, int size, int seed) {
   std::ofstream(dir + "/light_power.txt") << "1500.0,1500.0,1500.0\n";
 }
 
+bool MakeTinyModel(const std::string& dir, int seed) {
+  const std::string cmd = "/usr/bin/python3 " + std::string(MG_SOURCE_DIR) +
+                          "/tests/fixtures/make_tiny_model.py --out " + dir +
+                          " --resolution 32 --max-channels 32 --fmaps-base "
+                          "512 --seed " +
+                          std::to_string(seed) + " > " + dir + ".log 2>&1";
+  return std::system(cmd.c_str()) == 0;
+}
+
 grpc::Status SubmitFiles(pb::MaterialGan::Stub* stub, pb::SubmitHeader header,
                          const std::map<std::string, std::string>& files,
                          pb::Job* job, const std::string& token) {
-  if (header.files().empty()) {
-    for (const auto& [name, bytes] : files) {
-      pb::FileInfo* f = header.add_files();
-      f->set_name(name);
-      f->set_size(static_cast<int64_t>(bytes.size()));
-    }
-  }
   auto ctx = Context(token);
-  auto writer = stub->SubmitJob(ctx.get(), job);
-  pb::SubmitJobRequest req;
-  *req.mutable_header() = header;
-  bool open = writer->Write(req);
-  for (const auto& [name, bytes] : files) {
-    if (!open) break;
-    req.Clear();
-    req.mutable_chunk()->set_name(name);
-    req.mutable_chunk()->set_data(bytes);
-    req.mutable_chunk()->set_last(true);
-    open = writer->Write(req);
-  }
-  writer->WritesDone();
-  return writer->Finish();
+  return client::UploadBytes(stub, ctx.get(), std::move(header), files, job);
 }
 
 std::map<std::string, std::string> ReadFolder(const std::string& dir) {

@@ -56,7 +56,13 @@ ClientResult RunClient(const std::vector<std::string>& args,
 void WriteSyntheticCapture(const std::string& dir, int n, int size,
                            int seed = 1);
 
-// Client-streams `files` (name -> bytes) with `header`; returns the status.
+// A random-weight 32^2 model directory (tests/fixtures/make_tiny_model.py);
+// different seeds give different files. False when the script failed (its
+// output is in DIR.log).
+bool MakeTinyModel(const std::string& dir, int seed);
+
+// Uploads `files` (name -> bytes) with `header` as mgclient does (see
+// client::UploadBytes); returns the status.
 grpc::Status SubmitFiles(pb::MaterialGan::Stub* stub, pb::SubmitHeader header,
                          const std::map<std::string, std::string>& files,
                          pb::Job* job, const std::string& token = "");

@@ -2,7 +2,6 @@
 // tests/fixtures/make_tiny_model.py at 32^2), through mgclient.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,12 +16,7 @@ namespace fs = std::filesystem;
 TEST(TinyModel, MaterialGanJobSucceeds) {
   const std::string root = MakeTempDir("mg-tiny-");
   const std::string model = root + "/model";
-  const std::string make = "/usr/bin/python3 " + std::string(MG_SOURCE_DIR) +
-                           "/tests/fixtures/make_tiny_model.py --out " + model +
-                           " --resolution 32 --max-channels 32 --fmaps-base "
-                           "512 --seed 7 > " +
-                           root + "/python.log 2>&1";
-  ASSERT_EQ(std::system(make.c_str()), 0) << "see " << root << "/python.log";
+  ASSERT_TRUE(MakeTinyModel(model, 7)) << "see " << model << ".log";
   WriteSyntheticCapture(root + "/capture", 3, 32);
   ServerProcess server(root + "/data", {"--model", model});
   ASSERT_TRUE(server.Start()) << server.log_path();
