@@ -26,9 +26,9 @@ Model TinyModel(uint64_t seed) {
   cfg.mapping_layers = 2;
   cfg.seed = seed;
   Model m;
-  m.generator = stylegan2::Generator::FromStateDict(
-                    stylegan2::RandomStateDict(cfg))
-                    .value();
+  m.generator =
+      stylegan2::Generator::FromStateDict(stylegan2::RandomStateDict(cfg))
+          .value();
   m.generator_sha256 = "tiny" + std::to_string(seed);
   return m;
 }
@@ -70,10 +70,10 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   auto result = Reconstruct(all, &model, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   torch::NoGradGuard no_grad;
-  auto start_maps = ClampEncodedMaps(
-      model.generator->Synthesis(model.MeanLatent(),
-                                 model.generator->ZeroNoise(1)),
-      RoughnessClamp::kLatent);
+  auto start_maps =
+      ClampEncodedMaps(model.generator->Synthesis(
+                           model.MeanLatent(), model.generator->ZeroNoise(1)),
+                       RoughnessClamp::kLatent);
   const double start_map_rmse = Rmse(start_maps, truth);
   const double final_map_rmse = Rmse(result->maps, truth);
   // Five collocated flash views leave some diffuse/specular trade-off
@@ -152,6 +152,41 @@ TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
   EXPECT_EQ(refined, (std::set<int>{32, 64}));
 }
 
+struct EventLog : ProgressSink {
+  std::vector<ProgressEvent> events;
+  void OnProgress(const ProgressEvent& e) override { events.push_back(e); }
+};
+
+TEST(Reconstruct, EtaWeighsRefinementStepsByTheirPixels) {
+  Capture c = RenderedCapture(ProceduralMaps(64), 3);
+  ReconstructOptions o;
+  o.method = Method::kPerPixel;
+  o.iterations = 6;
+  o.working_resolution = 16;
+  o.refine_resolutions = {32, 64};
+  o.refine_iterations = 2;
+  EventLog log;
+  ASSERT_TRUE(Reconstruct(c, nullptr, o, &log, nullptr).ok());
+  // At the main run's last step the mean step so far is a working-resolution
+  // step; 2 steps at 32^2 and 2 at 64^2 remain: (2 * 4 + 2 * 16) of them.
+  double sum = 0;
+  int steps = 0;
+  const ProgressEvent* last_main = nullptr;
+  for (const auto& e : log.events) {
+    if (e.stage == "refine" || e.step_seconds <= 0) continue;
+    sum += e.step_seconds;
+    ++steps;
+    last_main = &e;
+  }
+  ASSERT_EQ(steps, 6);
+  EXPECT_NEAR(last_main->eta_seconds, 40 * sum / steps, 1e-6 * sum);
+  const ProgressEvent* last = nullptr;
+  for (const auto& e : log.events)
+    if (e.step_seconds > 0) last = &e;
+  EXPECT_EQ(last->stage, "refine");
+  EXPECT_EQ(last->eta_seconds, 0);
+}
+
 TEST(Reconstruct, RejectsAHoldoutThatLeavesNothingToFit) {
   Capture c = RenderedCapture(ProceduralMaps(8), 2);
   ReconstructOptions o;
@@ -172,7 +207,8 @@ TEST(Reconstruct, MaterialGanWithoutAModelIsAFailedPrecondition) {
 }
 
 TEST(Reconstruct, PerPixelOnCardsBlueFitsFarBetterThanTheConstantStart) {
-  auto capture = LoadCapture(std::string(MG_SOURCE_DIR) + "/samples/cards-blue");
+  auto capture =
+      LoadCapture(std::string(MG_SOURCE_DIR) + "/samples/cards-blue");
   ASSERT_TRUE(capture.ok()) << capture.status().ToString();
   ReconstructOptions o;
   o.method = Method::kPerPixel;
@@ -183,8 +219,8 @@ TEST(Reconstruct, PerPixelOnCardsBlueFitsFarBetterThanTheConstantStart) {
   auto targets = ResampleImages(capture->images, 64);
   FlashRenderer r(capture->lighting, 64);
   torch::NoGradGuard no_grad;
-  auto start = Rmse(r.Render(PixelMaps::ConstInit(64, torch::kFloat32))[0],
-                    targets);
+  auto start =
+      Rmse(r.Render(PixelMaps::ConstInit(64, torch::kFloat32))[0], targets);
   EXPECT_LT(Rmse(result->renders, targets), 0.4 * start);
 }
 

@@ -49,9 +49,8 @@ bool AllFinite(const torch::Tensor& t) {
 Status SaveCheckpoint(const std::string& path, int iteration,
                       const FitProblem& p,
                       const std::vector<AdamGroup>& adams) {
-  std::vector<torch::Tensor> all = {
-      torch::tensor({static_cast<double>(iteration), adams[0].lr()},
-                    torch::kFloat64)};
+  std::vector<torch::Tensor> all = {torch::tensor(
+      {static_cast<double>(iteration), adams[0].lr()}, torch::kFloat64)};
   for (auto& t : Snapshot(p)) all.push_back(t);
   for (const auto& a : adams)
     for (auto& t : a.State()) all.push_back(t);
@@ -101,17 +100,22 @@ int LoadCheckpoint(const std::string& path, FitProblem& p,
 
 const char* PhaseName(Phase phase) {
   switch (phase) {
-    case Phase::kWPlus: return "wplus";
-    case Phase::kNoise: return "noise";
-    case Phase::kJoint: return "joint";
-    case Phase::kPixels: return "pixels";
+    case Phase::kWPlus:
+      return "wplus";
+    case Phase::kNoise:
+      return "noise";
+    case Phase::kJoint:
+      return "joint";
+    case Phase::kPixels:
+      return "pixels";
   }
   return "?";
 }
 
 Phase PhaseAt(PhaseSchedule schedule, int phase_steps, int i, int total) {
   switch (schedule) {
-    case PhaseSchedule::kJoint: return Phase::kJoint;
+    case PhaseSchedule::kJoint:
+      return Phase::kJoint;
     case PhaseSchedule::kSequential:
       return i < total / 2 ? Phase::kWPlus : Phase::kNoise;
     case PhaseSchedule::kAlternate:
@@ -161,10 +165,10 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
       return CancelledError("cancelled at " + settings.stage + " iteration " +
                             std::to_string(i));
     if (settings.deadline_s > 0 && ctx.Elapsed() > settings.deadline_s) break;
-    phase = problem.alternates ? PhaseAt(settings.schedule,
-                                         settings.phase_steps, i,
-                                         settings.iterations)
-                               : problem.single_phase;
+    phase = problem.alternates
+                ? PhaseAt(settings.schedule, settings.phase_steps, i,
+                          settings.iterations)
+                : problem.single_phase;
     const auto t0 = Clock::now();
     for (auto& g : problem.groups)
       for (auto& t : g.tensors)
@@ -175,27 +179,26 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
     if (std::find(ctx.inject_nan_at.begin(), ctx.inject_nan_at.end(),
                   ctx.done_steps) != ctx.inject_nan_at.end()) {
       loss = loss * std::numeric_limits<double>::quiet_NaN();
-      ctx.inject_nan_at.erase(std::find(ctx.inject_nan_at.begin(),
-                                        ctx.inject_nan_at.end(),
-                                        ctx.done_steps));
+      ctx.inject_nan_at.erase(std::find(
+          ctx.inject_nan_at.begin(), ctx.inject_nan_at.end(), ctx.done_steps));
     }
     bool finite = AllFinite(loss);
     if (finite) {
       loss.backward();
       for (const auto& g : problem.groups)
         if (Active(g, phase))
-          for (const auto& t : g.tensors) finite = finite && AllFinite(t.grad());
+          for (const auto& t : g.tensors)
+            finite = finite && AllFinite(t.grad());
     }
     if (!finite) {
       // Roll back to the state before the step that led here, halve lr.
       ++ctx.nonfinite_events;
       if (++retries > settings.max_nonfinite_retries) {
-        return AbortedError(
-            "non-finite loss or gradient in " + settings.stage + " (start " +
-            settings.start + ") at iteration " + std::to_string(i) +
-            " persisted after " +
-            std::to_string(settings.max_nonfinite_retries) +
-            " retries with halved step sizes");
+        return AbortedError("non-finite loss or gradient in " + settings.stage +
+                            " (start " + settings.start + ") at iteration " +
+                            std::to_string(i) + " persisted after " +
+                            std::to_string(settings.max_nonfinite_retries) +
+                            " retries with halved step sizes");
       }
       Restore(problem, last_good);
       for (size_t k = 0; k < adams.size(); ++k) {
@@ -225,6 +228,11 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
         std::chrono::duration<double>(Clock::now() - t0).count();
     ++ctx.done_steps;
     ctx.step_seconds_sum += step_s;
+    const double scale =
+        ctx.working_resolution > 0 && settings.resolution > 0
+            ? double(settings.resolution) / ctx.working_resolution
+            : 1.0;
+    ctx.done_work += batch * scale * scale;
     auto mse = terms.mse.detach().to(torch::kFloat64).cpu();
     auto vgg = terms.vgg.detach().to(torch::kFloat64).cpu();
     auto tot = terms.total.detach().to(torch::kFloat64).cpu();
@@ -253,9 +261,8 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
         for (int64_t b = 0; b < batch; ++b)
           ev.losses["total_" + start_names[b]] = tot[b].item<double>();
       ev.step_seconds = step_s;
-      const double mean_step = ctx.step_seconds_sum / ctx.done_steps;
-      ev.eta_seconds =
-          std::max(0, ctx.planned_steps - ctx.done_steps) * mean_step;
+      ev.eta_seconds = std::max(0.0, ctx.planned_work - ctx.done_work) *
+                       ctx.step_seconds_sum / ctx.done_work;
       ctx.progress->OnProgress(ev);
     }
     if (ctx.snapshot && ctx.snapshot_every > 0 && problem.maps &&

@@ -28,16 +28,16 @@ struct LossTerms {
 };
 
 struct VariableGroup {
-  std::string name;               // "wplus", "noise", "pixels", "light"
+  std::string name;                    // "wplus", "noise", "pixels", "light"
   std::vector<torch::Tensor> tensors;  // leaves, batch-major [B,...]
-  std::vector<Phase> phases;      // phases it is optimised in
+  std::vector<Phase> phases;           // phases it is optimised in
 };
 
 struct FitProblem {
   std::vector<VariableGroup> groups;
   std::function<LossTerms(Phase)> evaluate;  // builds the graph
-  Phase single_phase = Phase::kJoint;  // used when no W+/noise split
-  bool alternates = false;             // latent problems follow the schedule
+  Phase single_phase = Phase::kJoint;        // used when no W+/noise split
+  bool alternates = false;              // latent problems follow the schedule
   std::function<torch::Tensor()> maps;  // [B,9,R,R] current, for snapshots
 };
 
@@ -66,7 +66,11 @@ struct FitContext {
   CancelToken* cancel = nullptr;
   std::vector<LossRecord>* history = nullptr;
   std::chrono::steady_clock::time_point job_start;
-  int planned_steps = 0;   // whole job, for the ETA
+  // The ETA counts work in steps of one start at `working_resolution`: a
+  // step costs batch x (resolution / working_resolution)^2 of them.
+  double planned_work = 0;  // whole job
+  double done_work = 0;
+  int working_resolution = 0;
   int done_steps = 0;
   double step_seconds_sum = 0;
   int nonfinite_events = 0;

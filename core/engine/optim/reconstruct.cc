@@ -22,7 +22,7 @@ namespace {
 constexpr double kBlackLeak = 0.01;
 
 struct Job {
-  const Capture& fit;     // views the maps are fitted to
+  const Capture& fit;  // views the maps are fitted to
   const ReconstructOptions& options;
   FitContext ctx;
   ReconstructResult result;
@@ -67,9 +67,13 @@ torch::Tensor PixelPriors(const torch::Tensor& maps, double normal_w,
   auto xy = maps.narrow(1, channels::kNormal, 2);
   auto prior = normal_w * xy.pow(2).mean();
   auto dx = (maps.narrow(3, 1, maps.size(3) - 1) -
-             maps.narrow(3, 0, maps.size(3) - 1)).abs().mean();
+             maps.narrow(3, 0, maps.size(3) - 1))
+                .abs()
+                .mean();
   auto dy = (maps.narrow(2, 1, maps.size(2) - 1) -
-             maps.narrow(2, 0, maps.size(2) - 1)).abs().mean();
+             maps.narrow(2, 0, maps.size(2) - 1))
+                .abs()
+                .mean();
   return (prior + smooth_w * (dx + dy)).view({1});
 }
 
@@ -112,7 +116,7 @@ StatusOr<torch::Tensor> RunPerPixel(Job& job, const torch::Tensor& targets) {
   auto opts = torch::TensorOptions().dtype(torch::kFloat32);
   const bool random = o.init == InitMode::kRandom;
   job.result.start = random ? "random" : "const";
-  auto init = random ? PixelMaps::RandomInit(res, opts)
+  auto init = random          ? PixelMaps::RandomInit(res, opts)
               : o.public_mode ? PixelMaps::ConstInit(res, opts)
                               : PixelMaps::BroadConstInit(res, opts);
   FitSettings s = MainSettings(o, "optimise", static_cast<int>(res));
@@ -266,7 +270,9 @@ std::string MethodName(Method m) {
 std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
   const auto& r = job.result;
   JsonObject losses;
-  losses.Add("mse", r.final_mse).Add("vgg", r.final_vgg).Add("total", r.final_total);
+  losses.Add("mse", r.final_mse)
+      .Add("vgg", r.final_vgg)
+      .Add("total", r.final_total);
   JsonObject s;
   s.Add("method", MethodName(job.options.method))
       .Add("start", r.start)
@@ -290,7 +296,9 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
     std::string files = "[";
     for (const auto& m : model->manifest) {
       JsonObject e;
-      e.Add("role", m.role).Add("path", m.path).Add("bytes", m.bytes)
+      e.Add("role", m.role)
+          .Add("path", m.path)
+          .Add("bytes", m.bytes)
           .Add("sha256", m.sha256);
       files += (files.size() > 1 ? "," : "") + e.str();
     }
@@ -303,7 +311,7 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
 }  // namespace
 
 std::string ReconstructOptions::ToJson() const {
-  static const char* kInit[] = {"adaptive", "paper", "public", "mean",
+  static const char* kInit[] = {"adaptive", "paper",  "public", "mean",
                                 "specular", "random", "const"};
   static const char* kSchedule[] = {"alternate", "sequential", "joint"};
   JsonObject j;
@@ -348,9 +356,10 @@ StatusOr<ReconstructResult> Reconstruct(const Capture& capture,
   if (n < 1 || !capture.images.defined())
     return InvalidArgumentError("capture has no photos");
   if (options.holdout < 0 || options.holdout >= n)
-    return InvalidArgumentError(
-        "holdout " + std::to_string(options.holdout) + " must leave at least "
-        "one of the " + std::to_string(n) + " photos to fit");
+    return InvalidArgumentError("holdout " + std::to_string(options.holdout) +
+                                " must leave at least "
+                                "one of the " +
+                                std::to_string(n) + " photos to fit");
   if (options.method == Method::kMaterialGan && (!model || !model->generator))
     return FailedPreconditionError(
         "method materialgan needs a model (--model DIR with materialgan.pth); "
@@ -371,18 +380,24 @@ StatusOr<ReconstructResult> Reconstruct(const Capture& capture,
   const int res = options.method == Method::kMaterialGan
                       ? model->generator->architecture().resolution
                       : options.working_resolution;
-  int planned = MainBudget(options) +
-                static_cast<int>(options.refine_resolutions.size()) *
-                    options.refine_iterations;
-  if (options.method == Method::kMaterialGan && options.init != InitMode::kMean &&
-      options.init != InitMode::kSpecular)
-    planned += options.trial_iterations;
-  job.ctx.planned_steps = planned;
+  // Planned work for the ETA (FitContext): trials run both starts batched,
+  // paper runs them to the end, refinement costs grow with the pixels.
+  const bool latent = options.method == Method::kMaterialGan;
+  double planned = MainBudget(options);
+  if (latent && options.init == InitMode::kPaper) planned *= 2;
+  if (latent && options.init != InitMode::kMean &&
+      options.init != InitMode::kSpecular && options.init != InitMode::kPaper)
+    planned += 2.0 * options.trial_iterations;
+  for (int r : options.refine_resolutions)
+    planned +=
+        options.refine_iterations * (double(r) / res) * (r / double(res));
+  job.ctx.planned_work = planned;
+  job.ctx.working_resolution = res;
   if (progress) {
     ProgressEvent ev;
     ev.stage = "prepare";
     ev.resolution = res;
-    ev.budget = planned;
+    ev.budget = static_cast<int>(planned);
     ev.message = "fitting " + std::to_string(fit.num_views()) + " views at " +
                  std::to_string(res) + "x" + std::to_string(res);
     progress->OnProgress(ev);
@@ -400,8 +415,8 @@ StatusOr<ReconstructResult> Reconstruct(const Capture& capture,
     s.start = job.result.start;
     s.iterations = options.refine_iterations;
     s.lr = options.refine_lr;
-    MG_ASSIGN_OR_RETURN(maps, FitPixels(job, maps, targets, s,
-                                        PixelParam::kBounded));
+    MG_ASSIGN_OR_RETURN(maps,
+                        FitPixels(job, maps, targets, s, PixelParam::kBounded));
   }
   job.result.stages.push_back({res, maps});
   for (int r : options.refine_resolutions) {
