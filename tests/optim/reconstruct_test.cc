@@ -132,14 +132,20 @@ TEST(Reconstruct, PerPixelFitsProceduralMapsWithoutDeadPixels) {
   EXPECT_TRUE(torch::isfinite(result->maps).all().item<bool>());
 }
 
-TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
-  Capture c = RenderedCapture(ProceduralMaps(64), 3);
+// Per-pixel at 16^2, then refinement stages at 32^2 and 64^2.
+ReconstructOptions RefinedPerPixel(int iterations, int refine_iterations) {
   ReconstructOptions o;
   o.method = Method::kPerPixel;
-  o.iterations = 5;
+  o.iterations = iterations;
   o.working_resolution = 16;
   o.refine_resolutions = {32, 64};
-  o.refine_iterations = 3;
+  o.refine_iterations = refine_iterations;
+  return o;
+}
+
+TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
+  Capture c = RenderedCapture(ProceduralMaps(64), 3);
+  const ReconstructOptions o = RefinedPerPixel(5, 3);
   auto result = Reconstruct(c, nullptr, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   ASSERT_EQ(result->stages.size(), 3u);
@@ -159,12 +165,7 @@ struct EventLog : ProgressSink {
 
 TEST(Reconstruct, EtaWeighsRefinementStepsByTheirPixels) {
   Capture c = RenderedCapture(ProceduralMaps(64), 3);
-  ReconstructOptions o;
-  o.method = Method::kPerPixel;
-  o.iterations = 6;
-  o.working_resolution = 16;
-  o.refine_resolutions = {32, 64};
-  o.refine_iterations = 2;
+  const ReconstructOptions o = RefinedPerPixel(6, 2);
   EventLog log;
   ASSERT_TRUE(Reconstruct(c, nullptr, o, &log, nullptr).ok());
   // At the main run's last step the mean step so far is a working-resolution
