@@ -27,18 +27,22 @@ function(mg_bench_attach_test)
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL mg_bench_attach_test)
 
+# A Google Benchmark suite from bench/NAME.cc, linked against LIB; it
+# reuses the engine's precompiled headers, as mgbench does.
+function(mg_add_gbench name lib)
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
+  target_link_libraries(${name} PRIVATE ${lib} benchmark::benchmark)
+  target_precompile_headers(${name} REUSE_FROM mg_engine)
+endfunction()
+
 # Google Benchmark suite of the renderer (forward + backward).
 if(NOT MG_ENGINE_ONLY)
-  add_executable(gbench_render ${CMAKE_CURRENT_SOURCE_DIR}/gbench_render.cc)
-  target_link_libraries(gbench_render PRIVATE mg_engine benchmark::benchmark)
-  target_precompile_headers(gbench_render REUSE_FROM mg_engine)
+  mg_add_gbench(gbench_render mg_engine)
 endif()
 
 # Google Benchmark suite of the photo registration (detection, 12 MP, noise).
 if(NOT MG_ENGINE_ONLY)
-  add_executable(gbench_register ${CMAKE_CURRENT_SOURCE_DIR}/gbench_register.cc)
-  target_link_libraries(gbench_register PRIVATE mg_io benchmark::benchmark)
-  target_precompile_headers(gbench_register REUSE_FROM mg_engine)
+  mg_add_gbench(gbench_register mg_io)
 endif()
 
 # mgloadtest: N gRPC clients submitting and watching against a local server.
@@ -49,7 +53,5 @@ endif()
 
 # Google Benchmark suite of the generator (forward, forward + backward).
 if(NOT MG_ENGINE_ONLY)
-  add_executable(gbench_generator ${CMAKE_CURRENT_SOURCE_DIR}/gbench_generator.cc)
-  target_link_libraries(gbench_generator PRIVATE mg_engine benchmark::benchmark)
-  target_precompile_headers(gbench_generator REUSE_FROM mg_engine)
+  mg_add_gbench(gbench_generator mg_engine)
 endif()

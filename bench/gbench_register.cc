@@ -34,18 +34,6 @@ SyntheticScene BenchScene(int width) {
   return scene;
 }
 
-SyntheticView BenchView(int k, double noise) {
-  const int row = (k % 9) / 3, col = (k % 9) % 3;
-  SyntheticView v;
-  v.camera_cm = cv::Vec3d(3.0 * (col - 1), 3.0 * (1 - row), 27 + (k % 3));
-  v.target_cm = cv::Vec3d(-0.6 * (col - 1), -0.6 * (1 - row), 0);
-  v.roll_deg = 8.0 * ((k % 5) - 2);
-  v.blur_px = 0.8;
-  v.noise = noise;
-  v.vignetting = 0.25;
-  return v;
-}
-
 std::string BenchDir(const std::string& name) {
   const auto dir =
       std::filesystem::temp_directory_path() / "mg_gbench_register" / name;
@@ -80,7 +68,7 @@ void BM_DetectTags(benchmark::State& state) {
   const auto kind = state.range(0) == 0 ? TagDetectorKind::kAprilTag
                                         : TagDetectorKind::kAruco;
   const SyntheticScene scene = BenchScene(int(state.range(1)));
-  const SyntheticView view = BenchView(2, 0.01);
+  const SyntheticView view = PatternView(2, 0.8, 0.01, 0.25);
   const cv::Mat gray = Gray8(RenderSyntheticPhoto(scene, view));
   FrameCorrespondences match;
   for (auto _ : state) {
@@ -104,7 +92,7 @@ void BM_RegisterPhotos12MP(benchmark::State& state) {
   std::vector<std::string> files;
   for (int k = 0; k < 3; ++k) {
     cv::Mat photo8;
-    RenderSyntheticPhoto(scene, BenchView(3 * k + 1, 0.01))
+    RenderSyntheticPhoto(scene, PatternView(3 * k + 1, 0.8, 0.01, 0.25))
         .convertTo(photo8, CV_8U, 255.0);
     files.push_back(dir + "/" + std::to_string(k) + ".jpg");
     cv::imwrite(files.back(), photo8, {cv::IMWRITE_JPEG_QUALITY, 92});
@@ -137,7 +125,7 @@ void BM_AccuracyVsNoise(benchmark::State& state) {
   std::vector<std::string> files;
   std::vector<SyntheticView> views;
   for (int k = 0; k < 6; ++k) {
-    views.push_back(BenchView(k, noise));
+    views.push_back(PatternView(k, 0.8, noise, 0.25));
     cv::Mat photo8;
     RenderSyntheticPhoto(scene, views.back()).convertTo(photo8, CV_8U, 255.0);
     files.push_back(dir + "/" + std::to_string(k) + ".png");

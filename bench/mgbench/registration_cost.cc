@@ -22,13 +22,7 @@ StatusOr<std::string> MeasureRegistration(const std::string& work_dir) {
   std::vector<std::string> files;
   try {
     for (int k = 0; k < 7; ++k) {
-      const int row = (k % 9) / 3, col = (k % 9) % 3;
-      SyntheticView v;
-      v.camera_cm = cv::Vec3d(3.0 * (col - 1), 3.0 * (1 - row), 27 + (k % 3));
-      v.target_cm = cv::Vec3d(-0.6 * (col - 1), -0.6 * (1 - row), 0);
-      v.roll_deg = 8.0 * ((k % 5) - 2);
-      v.blur_px = 0.8;
-      v.noise = 0.01;
+      const SyntheticView v = PatternView(k, 0.8, 0.01, 0);
       cv::Mat photo8;
       RenderSyntheticPhoto(scene, v).convertTo(photo8, CV_8U, 255.0);
       files.push_back(work_dir + "/photos/" + std::to_string(k) + ".png");

@@ -30,17 +30,7 @@ SyntheticScene TestScene(uint64_t seed) {
 std::vector<SyntheticView> PatternViews(int count) {
   std::vector<SyntheticView> views;
   for (int k = 0; k < count; ++k) {
-    const int row = (k % 9) / 3, col = (k % 9) % 3;
-    SyntheticView v;
-    v.camera_cm = cv::Vec3d(3.0 * (col - 1), 3.0 * (1 - row), 27 + (k % 3));
-    // Aimed a little past the centre: hand-held photos tilt.
-    v.target_cm = cv::Vec3d(-0.6 * (col - 1), -0.6 * (1 - row), 0);
-    v.roll_deg = 8.0 * ((k % 5) - 2);
-    v.blur_px = 0.7;
-    v.noise = 0.01;
-    v.vignetting = 0.25;
-    v.highlight = 0.4;
-    views.push_back(v);
+    views.push_back(PatternView(k, 0.7, 0.01, 0.25));
   }
   return views;
 }

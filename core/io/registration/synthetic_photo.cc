@@ -36,6 +36,20 @@ cv::Matx33d WorldToCamera(const SyntheticView& view, const cv::Vec3d& centre,
 
 }  // namespace
 
+SyntheticView PatternView(int k, double blur_px, double noise,
+                          double vignetting) {
+  const int row = (k % 9) / 3, col = (k % 9) % 3;
+  SyntheticView v;
+  v.camera_cm = cv::Vec3d(3.0 * (col - 1), 3.0 * (1 - row), 27 + (k % 3));
+  // Aimed a little past the centre: hand-held photos tilt.
+  v.target_cm = cv::Vec3d(-0.6 * (col - 1), -0.6 * (1 - row), 0);
+  v.roll_deg = 8.0 * ((k % 5) - 2);
+  v.blur_px = blur_px;
+  v.noise = noise;
+  v.vignetting = vignetting;
+  return v;
+}
+
 cv::Mat MakeMaterialTexture(int size, uint64_t seed) {
   cv::RNG rng(seed);
   cv::Mat texture(size, size, CV_32FC3, cv::Scalar::all(0));

@@ -36,6 +36,13 @@ struct SyntheticScene {
   int supersample = 2;  // per axis, box-filtered down
 };
 
+// View k of the 3 x 3 flash-position pattern (row-major from top-left,
+// repeating after 9): the camera 27-29 cm above the frame, aimed a little
+// past the centre and rolled, as hand-held photos are. The image
+// degradations are the caller's: tests and benchmarks want different ones.
+SyntheticView PatternView(int k, double blur_px, double noise,
+                          double vignetting);
+
 // A smooth, detailed colour texture, size x size, CV_32FC3 in [0.1, 0.9].
 cv::Mat MakeMaterialTexture(int size, uint64_t seed);
 
