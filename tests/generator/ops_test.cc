@@ -120,6 +120,33 @@ TEST(OpsTest, UpConvWithBlurMatchesTheTransposedConvFormula) {
   }
 }
 
+TEST(OpsTest, TransposedUpConvEqualsThePhaseForm) {
+  Case c = MakeCase(2, 3, 4, 4);
+  torch::Tensor kernel =
+      BlurKernel() + 0.01 * torch::arange(16, kF64).view({1, 1, 4, 4});
+  torch::Tensor gained = c.hwio / std::sqrt(3.0 * 9.0);
+  torch::Tensor wsq = gained.square().sum(std::vector<int64_t>{0, 1}).t();
+  torch::Tensor y = ModulatedUpConvTransposed3x3(
+      c.x, c.s, UpConvTransposedWeights(gained), kernel, wsq);
+  ASSERT_EQ(y.sizes().vec(), (std::vector<int64_t>{2, 4, 8, 8}));
+  torch::Tensor w2 = PerSampleWeights(c.hwio, c.s, true);
+  for (int64_t b = 0; b < 2; ++b) {
+    EXPECT_LT(RelativeError(y[b], NaiveUpConv(c.x[b], w2[b], kernel)), 1e-12);
+  }
+  // Float32 at the channel count where the generator picks this form.
+  torch::manual_seed(9);
+  const auto hwio32 = torch::randn({3, 3, 512, 32}) / std::sqrt(512.0 * 9);
+  const auto x32 = torch::randn({1, 512, 16, 16});
+  const auto s32 = torch::randn({1, 512}) + 1;
+  const auto k32 = BlurKernel().to(torch::kFloat32);
+  const auto wsq32 = hwio32.square().sum(std::vector<int64_t>{0, 1}).t();
+  const auto phase =
+      ModulatedUpConv3x3(x32, s32, UpConvPhaseWeights(hwio32, k32), wsq32);
+  const auto transposed = ModulatedUpConvTransposed3x3(
+      x32, s32, UpConvTransposedWeights(hwio32), k32, wsq32);
+  EXPECT_LT(RelativeError(transposed.to(kF64), phase.to(kF64)), 1e-5);
+}
+
 TEST(OpsTest, SkipUpsamplingIsZeroInsertionPad21AndFir) {
   torch::manual_seed(5);
   torch::Tensor img = torch::randn({2, 3, 4, 4}, kF64);

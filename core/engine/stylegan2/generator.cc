@@ -13,28 +13,40 @@ namespace {
 constexpr double kMappingLrMul = 0.01;
 constexpr double kPixelNormEps = 1e-8;
 
+enum class UpForm { kNone, kPhases, kTransposed };
+
 // One modulated layer with its weights in the layout the ops want.
 struct ModulatedLayer {
   torch::Tensor style_weight;    // [Cin, w_dim]
   torch::Tensor style_bias;      // [Cin]
-  torch::Tensor weight;          // OIHW (conv, ToRGB) or up-conv phases
+  torch::Tensor weight;          // OIHW, up-conv phases or transposed
   torch::Tensor weight_sq;       // [Cout, Cin], demodulated layers only
   torch::Tensor bias;            // [Cout]
   torch::Tensor noise_strength;  // 0-d, conv layers only
-  bool up = false;               // weight holds UpConvPhaseWeights
+  torch::Tensor kernel;          // [1,1,4,4], transposed up-convs only
+  UpForm up = UpForm::kNone;
 
   std::vector<torch::Tensor*> tensors() {
-    return {&style_weight, &style_bias, &weight,
-            &weight_sq,    &bias,       &noise_strength};
+    return {&style_weight, &style_bias, &weight,        &weight_sq,
+            &bias,         &kernel,     &noise_strength};
   }
 };
+
+// Which form of the up-conv is faster, measured on a 2-core AVX-512 CPU
+// (docs/benchmarks.md): the phase form at few channels or tiny images,
+// transposed conv + blur where Cin >= 512 and the output is 32^2 or more
+// (128^2: 0.12 s against 0.25 s forward and backward).
+UpForm FasterUpForm(int64_t cin, int64_t out_resolution) {
+  return cin >= 512 && out_resolution >= 32 ? UpForm::kTransposed
+                                            : UpForm::kPhases;
+}
 
 torch::Tensor Get(const StateDict& state, const std::string& key) {
   return state.at(key).to(torch::kFloat32).contiguous();
 }
 
 ModulatedLayer MakeLayer(const StateDict& state, const std::string& name,
-                         bool up, bool torgb) {
+                         UpForm up, bool torgb) {
   ModulatedLayer l;
   l.style_weight = Get(state, name + ".style.fc.weight");
   l.style_bias = Get(state, name + ".style.bias");
@@ -48,9 +60,15 @@ ModulatedLayer MakeLayer(const StateDict& state, const std::string& name,
   }
   // [Cout,Cin]: sum over taps of the gained weight squared.
   l.weight_sq = hwio.square().sum(std::vector<int64_t>{0, 1}).t().contiguous();
-  l.weight = up ? UpConvPhaseWeights(hwio, Get(state, name + ".filter.kernel"))
-                : hwio.permute({3, 2, 0, 1}).contiguous();
   l.up = up;
+  if (up == UpForm::kNone) {
+    l.weight = hwio.permute({3, 2, 0, 1}).contiguous();
+  } else if (up == UpForm::kPhases) {
+    l.weight = UpConvPhaseWeights(hwio, Get(state, name + ".filter.kernel"));
+  } else {
+    l.weight = UpConvTransposedWeights(hwio);
+    l.kernel = Get(state, name + ".filter.kernel");
+  }
   l.noise_strength = Get(state, name + ".noise_strength");
   return l;
 }
@@ -102,12 +120,17 @@ StatusOr<std::shared_ptr<Generator>> Generator::FromStateDict(
     impl->constant = Get(state, "synthesis.early_layer.const");
     const int blocks = static_cast<int>(arch.block_channels.size());
     for (int i = 0; i < 2 * blocks - 1; ++i) {
-      impl->layers.push_back(MakeLayer(
-          state, "synthesis.layer" + std::to_string(i), i % 2 == 1, false));
+      // Odd layers open block (i + 1) / 2 by up-sampling into it.
+      const int b = (i + 1) / 2;
+      const UpForm up =
+          i % 2 == 1 ? FasterUpForm(arch.block_channels[b - 1], int64_t{4} << b)
+                     : UpForm::kNone;
+      impl->layers.push_back(
+          MakeLayer(state, "synthesis.layer" + std::to_string(i), up, false));
     }
     for (int b = 0; b < blocks; ++b) {
       impl->outputs.push_back(MakeLayer(
-          state, "synthesis.output" + std::to_string(b), false, true));
+          state, "synthesis.output" + std::to_string(b), UpForm::kNone, true));
     }
     impl->skip_kernel = Get(state, "synthesis.upsample.kernel");
     return std::shared_ptr<Generator>(new Generator(std::move(impl)));
@@ -186,8 +209,12 @@ torch::Tensor Generator::Synthesis(
   auto conv = [&](int i, const torch::Tensor& x) {
     const ModulatedLayer& l = impl_->layers[i];
     const torch::Tensor s = Styles(row(i), l.style_weight, l.style_bias);
-    torch::Tensor y = l.up ? ModulatedUpConv3x3(x, s, l.weight, l.weight_sq)
-                           : ModulatedConv3x3(x, s, l.weight, l.weight_sq);
+    torch::Tensor y = l.up == UpForm::kPhases
+                          ? ModulatedUpConv3x3(x, s, l.weight, l.weight_sq)
+                      : l.up == UpForm::kTransposed
+                          ? ModulatedUpConvTransposed3x3(x, s, l.weight,
+                                                         l.kernel, l.weight_sq)
+                          : ModulatedConv3x3(x, s, l.weight, l.weight_sq);
     return NoiseBiasActivation(y, noises[i], l.noise_strength, l.bias);
   };
   auto torgb = [&](int k, const torch::Tensor& x) {

@@ -86,6 +86,27 @@ torch::Tensor ModulatedUpConv3x3(const torch::Tensor& x, const torch::Tensor& s,
   return y * PerChannel(DemodCoefficients(s, weight_sq));
 }
 
+torch::Tensor UpConvTransposedWeights(const torch::Tensor& hwio) {
+  // conv_transpose2d adds x[i,a,b] * w[i,o,u,v] at (2a+u, 2b+v); §2.6 wants
+  // the tap W[2-u, 2-v, i, o] there.
+  return hwio.flip({0, 1}).permute({2, 3, 0, 1}).contiguous();
+}
+
+torch::Tensor ModulatedUpConvTransposed3x3(
+    const torch::Tensor& x, const torch::Tensor& s,
+    const torch::Tensor& transposed_weight, const torch::Tensor& kernel,
+    const torch::Tensor& weight_sq) {
+  // (2H+1)^2, zero-padded by 1 and blurred (4x4, valid) -> 2H x 2H.
+  torch::Tensor z =
+      torch::conv_transpose2d(x * PerChannel(s), transposed_weight, /*bias=*/{},
+                              /*stride=*/2);
+  const int64_t c = z.size(1);
+  torch::Tensor y = torch::conv2d(z, Depthwise(kernel, c), /*bias=*/{},
+                                  /*stride=*/1, /*padding=*/1, /*dilation=*/1,
+                                  /*groups=*/c);
+  return y * PerChannel(DemodCoefficients(s, weight_sq));
+}
+
 torch::Tensor ModulatedToRgb(const torch::Tensor& x, const torch::Tensor& s,
                              const torch::Tensor& weight,
                              const torch::Tensor& bias) {

@@ -38,6 +38,17 @@ torch::Tensor ModulatedUpConv3x3(const torch::Tensor& x, const torch::Tensor& s,
                                  const torch::Tensor& phase_weight,
                                  const torch::Tensor& weight_sq);
 
+// The same up-conv as §2.6 spells it: transposed conv then the blur, with
+// 1/4 of the phase form's multiply-adds plus a depthwise blur, which is
+// faster where the channels are many and the blur's pass over memory is
+// cheap by comparison. transposed_weight from UpConvTransposedWeights,
+// kernel [1,1,4,4].
+torch::Tensor UpConvTransposedWeights(const torch::Tensor& hwio);
+torch::Tensor ModulatedUpConvTransposed3x3(
+    const torch::Tensor& x, const torch::Tensor& s,
+    const torch::Tensor& transposed_weight, const torch::Tensor& kernel,
+    const torch::Tensor& weight_sq);
+
 // ToRGB: 1x1 modulated conv without demodulation, plus bias.
 // x [B,Cin,H,W], weight [C,Cin,1,1] (gain applied), bias [C].
 torch::Tensor ModulatedToRgb(const torch::Tensor& x, const torch::Tensor& s,
