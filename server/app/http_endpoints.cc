@@ -44,6 +44,13 @@ Status HttpEndpoints::Start(const std::string& listen) {
                res.status = ready ? 200 : 503;
                res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
              });
+  // httplib's default is SO_REUSEPORT, which lets a second server share a
+  // taken port (and answer for this one); SO_REUSEADDR only allows a restart
+  // over connections in TIME_WAIT.
+  http_->set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   if (!http_->bind_to_port(host.c_str(), port)) {
     return Status(StatusCode::kUnavailable,
                   "cannot listen for HTTP on " + listen);

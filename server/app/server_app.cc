@@ -205,6 +205,10 @@ int RunServer(const ServerConfig& config) {
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(config.listen, *creds, &port);
+  // gRPC sets SO_REUSEPORT by default: a second mgserver on a taken port
+  // would then start and silently take a share of its connections (with
+  // other data and settings). Refusing the port makes it fail instead.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(kMaxMessageBytes);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();

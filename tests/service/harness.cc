@@ -97,6 +97,24 @@ ServerProcess::ServerProcess(std::string data_dir,
 ServerProcess::~ServerProcess() { Kill9(); }
 
 bool ServerProcess::Start() {
+  // FreePort's ports are free only when it checks: a server of a test run in
+  // parallel may bind one first. This server then exits at start-up and
+  // tries again on other ports.
+  constexpr int kAttempts = 5;
+  for (int i = 0; i < kAttempts; ++i) {
+    switch (StartOnce()) {
+      case Started::kServing:
+        return true;
+      case Started::kFailed:
+        return false;
+      case Started::kPortTaken:
+        break;
+    }
+  }
+  return false;
+}
+
+ServerProcess::Started ServerProcess::StartOnce() {
   port_ = FreePort();
   metrics_port_ = FreePort();
   std::vector<std::string> argv = {
@@ -120,7 +138,10 @@ bool ServerProcess::Start() {
     int status;
     if (waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
-      return false;  // exited during start-up; see log_path()
+      // Both of the server's listeners log this when their port is taken.
+      return Slurp(log_).find("cannot listen") != std::string::npos
+                 ? Started::kPortTaken
+                 : Started::kFailed;  // see log_path()
     }
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() +
@@ -129,11 +150,11 @@ bool ServerProcess::Start() {
     grpc::health::v1::HealthCheckResponse resp;
     if (health->Check(&ctx, req, &resp).ok() &&
         resp.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
-      return true;
+      return Started::kServing;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  return false;
+  return Started::kFailed;
 }
 
 void ServerProcess::Kill9() {

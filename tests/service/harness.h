@@ -38,6 +38,9 @@ class ServerProcess {
   std::unique_ptr<pb::MaterialGan::Stub> Stub() const;
 
  private:
+  enum class Started { kServing, kPortTaken, kFailed };
+  Started StartOnce();
+
   std::string data_dir_, log_;
   std::vector<std::string> args_;
   int port_ = 0, metrics_port_ = 0;
