@@ -10,13 +10,13 @@
 #include "core/io/capture_io.h"
 #include "core/io/image_io.h"
 #include "server/api/grpc_status.h"
+#include "server/jobs/cache_key.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
 #include "server/util/files.h"
-#include "server/util/sha256.h"
 
 namespace mg::server {
 
@@ -26,25 +26,6 @@ namespace {
 
 constexpr size_t kDownloadChunk = 1 << 20;
 constexpr int kDefaultPageSize = 50, kMaxPageSize = 500;
-
-// Identical submissions share one result. The key is per tenant (one tenant
-// never sees another's results) and, for jobs that use the model, per model
-// files, so that upgraded weights never answer with the old weights' result;
-// per-pixel results do not depend on the model and survive an upgrade.
-std::string CacheKey(const JobRecord& r, const std::string& content_hash,
-                     const std::string& model_fingerprint) {
-  Sha256 key;
-  key.Update(r.tenant);
-  key.Update("\0", 1);
-  std::string opts;
-  r.job.options().SerializeToString(&opts);
-  key.Update(opts);
-  key.Update(r.job.raw_photos() ? r.raw_photos.SerializeAsString()
-                                : std::string("registered"));
-  key.Update(content_hash);
-  if (NeedsModel(r.job.options())) key.Update(model_fingerprint);
-  return key.HexDigest();
-}
 
 }  // namespace
 

@@ -181,19 +181,16 @@ int RunServer(const ServerConfig& config) {
   EventHub hub;
   EtaEstimator eta;
   JobRunner runner(config.data_dir, model.get());
-  Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner);
+  const std::string fingerprint = model ? ModelFingerprint(*model) : "";
+  Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,
+                      fingerprint);
   if (Status s = scheduler.Recover(); !s.ok()) {
     spdlog::critical("recovering jobs: {}", s.ToString());
     return 1;
   }
 
-  ServiceDeps deps{&config,
-                   store.get(),
-                   &hub,
-                   &metrics,
-                   &scheduler,
-                   &auth,
-                   model ? ModelFingerprint(*model) : ""};
+  ServiceDeps deps{&config,    store.get(), &hub,       &metrics,
+                   &scheduler, &auth,       fingerprint};
   MaterialGanService service(deps);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

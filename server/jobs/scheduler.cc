@@ -6,6 +6,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "server/jobs/cache_key.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
 #include "server/jobs/job_progress.h"
@@ -18,13 +19,14 @@ namespace fs = std::filesystem;
 
 Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
                      ServiceMetrics* metrics, EtaEstimator* eta,
-                     const JobRunner* runner)
+                     const JobRunner* runner, std::string model_fingerprint)
     : config_(config),
       store_(store),
       hub_(hub),
       metrics_(metrics),
       eta_(eta),
-      runner_(runner) {}
+      runner_(runner),
+      model_fingerprint_(std::move(model_fingerprint)) {}
 
 Scheduler::~Scheduler() { Shutdown(); }
 
@@ -369,6 +371,7 @@ void Scheduler::Execute(const std::string& id,
   if (result.ok()) {
     r.job.set_state(pb::SUCCEEDED);
     r.job.set_summary_json(result->summary_json);
+    r.cache_key = RekeyForModel(r.cache_key, model_fingerprint_);
     metrics_->nonfinite_events().Increment(result->nonfinite_events);
     outcome = "succeeded";
   } else if (run->user_cancelled) {

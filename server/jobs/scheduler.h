@@ -24,9 +24,11 @@ namespace mg::server {
 
 class Scheduler {
  public:
+  // model_fingerprint: the loaded model's files (ServiceDeps), which key
+  // the cached results of the jobs it runs.
   Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
-            ServiceMetrics* metrics, EtaEstimator* eta,
-            const JobRunner* runner);
+            ServiceMetrics* metrics, EtaEstimator* eta, const JobRunner* runner,
+            std::string model_fingerprint);
   ~Scheduler();
 
   // Start-up: interrupted runs go back to QUEUED (they resume from their
@@ -77,6 +79,7 @@ class Scheduler {
   ServiceMetrics* metrics_;
   EtaEstimator* eta_;
   const JobRunner* runner_;
+  const std::string model_fingerprint_;
 
   mutable std::mutex mu_;
   std::condition_variable work_cv_;   // workers wait for jobs

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
 
 #include "tests/service/harness.h"
 
@@ -57,6 +58,71 @@ TEST(ModelCache, UpgradedModelRunsAgainPerPixelStaysCached) {
   ASSERT_NO_FATAL_FAILURE(RunToSuccess(upgraded, gan, files, &job));
   EXPECT_FALSE(job.from_cache()) << "served the old model's result";
   ASSERT_NO_FATAL_FAILURE(RunToSuccess(upgraded, pixel, files, &job));
+  EXPECT_TRUE(job.from_cache());
+  fs::remove_all(root);
+}
+
+void Cancel(const ServerProcess& server, const std::string& id) {
+  auto stub = server.Stub();
+  auto ctx = Context();
+  pb::CancelJobRequest req;
+  req.set_id(id);
+  pb::Job job;
+  ASSERT_TRUE(stub->CancelJob(ctx.get(), req, &job).ok());
+}
+
+TEST(ModelCache, AJobIsCachedUnderTheModelThatRanIt) {
+  const std::string root = MakeTempDir("mg-model-rekey-");
+  ASSERT_TRUE(MakeTinyModel(root + "/a", 7)) << root << "/a.log";
+  ASSERT_TRUE(MakeTinyModel(root + "/b", 8)) << root << "/b.log";
+  WriteSyntheticCapture(root + "/capture", 3, 32);
+  const auto files = ReadFolder(root + "/capture");
+  pb::SubmitHeader gan;
+  gan.mutable_options()->set_method(pb::MATERIALGAN);
+  gan.mutable_options()->set_init(pb::MEAN);
+  gan.mutable_options()->set_iterations(2);
+  pb::SubmitHeader blocker;  // holds the only worker so the job stays queued
+  *blocker.mutable_options() = PerPixel(1000000, 32);
+  const std::string data = root + "/data";
+  auto on = [&](const std::string& model) {
+    return std::make_unique<ServerProcess>(
+        data, std::vector<std::string>{"--model", root + "/" + model,
+                                       "--workers", "1"});
+  };
+
+  pb::Job block, queued;
+  {
+    auto a = on("a");
+    ASSERT_TRUE(a->Start()) << a->log_path();
+    auto stub = a->Stub();
+    ASSERT_TRUE(SubmitFiles(stub.get(), blocker, files, &block).ok());
+    ASSERT_TRUE(WaitForState(stub.get(), block.id(), pb::RUNNING, 60));
+    ASSERT_TRUE(SubmitFiles(stub.get(), gan, files, &queued).ok());
+    ASSERT_EQ(a->Terminate(), 0);
+  }
+  {
+    // Model b runs the job that was submitted under model a.
+    auto b = on("b");
+    ASSERT_TRUE(b->Start()) << b->log_path();
+    ASSERT_NO_FATAL_FAILURE(Cancel(*b, block.id()));
+    auto stub = b->Stub();
+    pb::Job last;
+    ASSERT_TRUE(
+        WaitForState(stub.get(), queued.id(), pb::SUCCEEDED, 120, &last))
+        << pb::JobState_Name(last.state()) << " " << b->log_path();
+    ASSERT_EQ(b->Terminate(), 0);
+  }
+  pb::Job job;
+  {
+    auto a = on("a");
+    ASSERT_TRUE(a->Start()) << a->log_path();
+    ASSERT_NO_FATAL_FAILURE(RunToSuccess(*a, gan, files, &job));
+    EXPECT_FALSE(job.from_cache()) << "served model b's result under model a";
+    ASSERT_EQ(a->Terminate(), 0);
+  }
+  auto b = on("b");
+  ASSERT_TRUE(b->Start()) << b->log_path();
+  ASSERT_NO_FATAL_FAILURE(RunToSuccess(*b, gan, files, &job));
   EXPECT_TRUE(job.from_cache());
   fs::remove_all(root);
 }
