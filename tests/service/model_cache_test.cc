@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "tests/service/harness.h"
@@ -26,23 +27,35 @@ void RunToSuccess(const ServerProcess& server, const pb::SubmitHeader& header,
       << server.log_path();
 }
 
-TEST(ModelCache, UpgradedModelRunsAgainPerPixelStaysCached) {
-  const std::string root = MakeTempDir("mg-model-cache-");
-  ASSERT_TRUE(MakeTinyModel(root + "/old", 7)) << root << "/old.log";
-  ASSERT_TRUE(MakeTinyModel(root + "/new", 8)) << root << "/new.log";
+// Two different tiny models in root/a and root/b, and a 3-view capture.
+void MakeModelsAndCapture(const std::string& root,
+                          std::map<std::string, std::string>* files) {
+  ASSERT_TRUE(MakeTinyModel(root + "/a", 7)) << root << "/a.log";
+  ASSERT_TRUE(MakeTinyModel(root + "/b", 8)) << root << "/b.log";
   WriteSyntheticCapture(root + "/capture", 3, 32);
-  const auto files = ReadFolder(root + "/capture");
+  *files = ReadFolder(root + "/capture");
+}
+
+pb::SubmitHeader MaterialGanHeader() {
   pb::SubmitHeader gan;
   gan.mutable_options()->set_method(pb::MATERIALGAN);
   gan.mutable_options()->set_init(pb::MEAN);  // one start, a few steps
   gan.mutable_options()->set_iterations(2);
+  return gan;
+}
+
+TEST(ModelCache, UpgradedModelRunsAgainPerPixelStaysCached) {
+  const std::string root = MakeTempDir("mg-model-cache-");
+  std::map<std::string, std::string> files;
+  ASSERT_NO_FATAL_FAILURE(MakeModelsAndCapture(root, &files));
+  const pb::SubmitHeader gan = MaterialGanHeader();
   pb::SubmitHeader pixel;
   *pixel.mutable_options() = PerPixel(2, 32);
   const std::string data = root + "/data";
 
   pb::Job job;
   {
-    ServerProcess server(data, {"--model", root + "/old"});
+    ServerProcess server(data, {"--model", root + "/a"});
     ASSERT_TRUE(server.Start()) << server.log_path();
     ASSERT_NO_FATAL_FAILURE(RunToSuccess(server, gan, files, &job));
     EXPECT_FALSE(job.from_cache());
@@ -53,7 +66,7 @@ TEST(ModelCache, UpgradedModelRunsAgainPerPixelStaysCached) {
     EXPECT_FALSE(job.from_cache());
     ASSERT_EQ(server.Terminate(), 0);
   }
-  ServerProcess upgraded(data, {"--model", root + "/new"});
+  ServerProcess upgraded(data, {"--model", root + "/b"});
   ASSERT_TRUE(upgraded.Start()) << upgraded.log_path();
   ASSERT_NO_FATAL_FAILURE(RunToSuccess(upgraded, gan, files, &job));
   EXPECT_FALSE(job.from_cache()) << "served the old model's result";
@@ -73,14 +86,9 @@ void Cancel(const ServerProcess& server, const std::string& id) {
 
 TEST(ModelCache, AJobIsCachedUnderTheModelThatRanIt) {
   const std::string root = MakeTempDir("mg-model-rekey-");
-  ASSERT_TRUE(MakeTinyModel(root + "/a", 7)) << root << "/a.log";
-  ASSERT_TRUE(MakeTinyModel(root + "/b", 8)) << root << "/b.log";
-  WriteSyntheticCapture(root + "/capture", 3, 32);
-  const auto files = ReadFolder(root + "/capture");
-  pb::SubmitHeader gan;
-  gan.mutable_options()->set_method(pb::MATERIALGAN);
-  gan.mutable_options()->set_init(pb::MEAN);
-  gan.mutable_options()->set_iterations(2);
+  std::map<std::string, std::string> files;
+  ASSERT_NO_FATAL_FAILURE(MakeModelsAndCapture(root, &files));
+  const pb::SubmitHeader gan = MaterialGanHeader();
   pb::SubmitHeader blocker;  // holds the only worker so the job stays queued
   *blocker.mutable_options() = PerPixel(1000000, 32);
   const std::string data = root + "/data";

@@ -32,11 +32,6 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   auto diff = renders - targets_.unsqueeze(0);  // [B,N,3,R,R]
   LossTerms t;
   t.mse = diff.pow(2).reshape({batch, -1}).mean(1);  // [B]
-  if (!uses_vgg()) {
-    t.vgg = torch::zeros_like(t.mse);
-    t.total = t.mse;
-    return t;
-  }
   const auto& w =
       phase == Phase::kNoise ? options_.weights_noise : options_.weights_wplus;
   // Layers past the last weighted one (all of VGG when every weight of the
@@ -44,7 +39,7 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   int depth = 0;
   for (size_t j = 0; j < w.size(); ++j)
     if (w[j] != 0) depth = static_cast<int>(j) + 1;
-  if (depth == 0) {
+  if (!uses_vgg() || depth == 0) {
     t.vgg = torch::zeros_like(t.mse);
     t.total = t.mse;
     return t;
