@@ -26,7 +26,8 @@ add_compile_options(-Wall -Wextra)
 include_directories(${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 
 if(NOT MG_ENGINE_ONLY)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d
+                                          aruco)
   find_package(Protobuf REQUIRED)
   find_package(gRPC CONFIG REQUIRED)
   find_package(spdlog REQUIRED)

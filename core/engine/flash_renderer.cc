@@ -2,8 +2,7 @@
 
 #include <torch/torch.h>
 
-#include <cmath>
-
+#include "core/engine/microfacet.h"
 #include "core/engine/svbrdf_maps.h"
 
 namespace mg {
@@ -53,7 +52,7 @@ FlashRenderer::FlashRenderer(const Lighting& lighting, int64_t resolution,
   auto hsum = l + v;
   auto h = hsum / (hsum * hsum).sum(1, true).sqrt();
   auto vh = (v * h).sum(1, true).clamp_min(0);  // [N,1,H,W]
-  auto fresnel_w = torch::pow(2.0, (-5.55473 * vh - 6.98316) * vh);
+  auto fresnel_w = FresnelWeight(vh);
 
   auto cast = [&](const torch::Tensor& t) {
     return t.to(options.dtype()).to(options.device());
@@ -70,8 +69,8 @@ torch::Tensor FlashRenderer::RenderLinear(
     const torch::Tensor& maps, const torch::Tensor& light_power) const {
   TORCH_CHECK(maps.dim() == 4 && maps.size(1) == channels::kCount &&
                   maps.size(2) == resolution_ && maps.size(3) == resolution_,
-              "FlashRenderer expects maps [B,9,", resolution_, ",",
-              resolution_, "], got ", maps.sizes());
+              "FlashRenderer expects maps [B,9,", resolution_, ",", resolution_,
+              "], got ", maps.sizes());
   const DecodedMaps m = DecodeMaps(maps);
   // Per-pixel terms [B,1,C,H,W] against per-view geometry [1,N,C,H,W].
   auto n = m.normal.unsqueeze(1);
@@ -79,27 +78,23 @@ torch::Tensor FlashRenderer::RenderLinear(
   auto specular = m.specular.unsqueeze(1);
   auto alpha = m.roughness.unsqueeze(1).pow(2);  // GGX alpha = r^2
 
-  auto nv = Dot(n, view_dir_.unsqueeze(0));   // [B,N,1,H,W]
+  auto nv = Dot(n, view_dir_.unsqueeze(0));  // [B,N,1,H,W]
   auto nl = Dot(n, light_dir_.unsqueeze(0));
   auto nh = Dot(n, half_dir_.unsqueeze(0));
 
-  auto a2 = alpha * alpha;
-  auto nh2 = nh * nh;
-  auto denom = nh2 * a2 + 1 - nh2;
-  auto D = a2 / (M_PI * denom * denom + 1e-6);
-  auto F = specular + (1 - specular) * fresnel_w_.unsqueeze(0);
-  auto k = alpha * 0.5 + 1e-6;
-  auto G = nv / (nv * (1 - k) + k) * (nl / (nl * (1 - k) + k));
-  auto f_spec = D * F * G / (4 * nv * nl + 1e-6);
-  auto f_diff = diffuse / M_PI * (1 - specular);
+  auto D = GgxD(nh, alpha);
+  auto F = SchlickF(specular, fresnel_w_.unsqueeze(0));
+  auto k = SmithK(alpha);
+  auto G = SmithG1(nv, k) * SmithG1(nl, k);
+  auto f_spec = SpecularLobe(D, F, G, nv, nl);
+  auto f_diff = DiffuseLobe(diffuse, specular);
 
   const torch::Tensor& power =
       light_power.defined() ? light_power : light_power_;
   // [3] shared by the batch, or [B,3] per start (optimised light).
   auto pw = power.dim() == 1 ? power.view({1, 1, 3, 1, 1})
                              : power.view({-1, 1, 3, 1, 1});
-  return pw * (f_diff + f_spec) * nl *
-         inv_dist2_.unsqueeze(0);
+  return pw * (f_diff + f_spec) * nl * inv_dist2_.unsqueeze(0);
 }
 
 torch::Tensor FlashRenderer::Render(const torch::Tensor& maps,

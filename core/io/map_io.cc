@@ -13,6 +13,7 @@
 #include "core/engine/svbrdf_maps.h"
 #include "core/io/cv_tensor.h"
 #include "core/io/image_io.h"
+#include "core/io/mosaic.h"
 
 namespace mg {
 namespace {
@@ -95,18 +96,6 @@ StatusOr<torch::Tensor> MapValues(const cv::Mat& mat, int64_t res,
     }
   }
   return MatToTensor(m, "map file " + path);
-}
-
-// Tiles [N,C,H,W] into a grid of `cols` columns, black where empty.
-torch::Tensor Mosaic(const torch::Tensor& tiles, int64_t cols) {
-  const int64_t n = tiles.size(0), c = tiles.size(1);
-  const int64_t h = tiles.size(2), w = tiles.size(3);
-  const int64_t rows = (n + cols - 1) / cols;
-  auto grid = torch::zeros({rows * cols, c, h, w}, tiles.options());
-  grid.index_put_({Slice(0, n)}, tiles);
-  return grid.view({rows, cols, c, h, w})
-      .permute({2, 0, 3, 1, 4})
-      .reshape({c, rows * h, cols * w});  // [C, rows*H, cols*W]
 }
 
 constexpr char kFloatMagic[8] = {'M', 'G', 'M', 'A', 'P', 'F', '3', '2'};

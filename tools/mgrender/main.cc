@@ -1,11 +1,14 @@
 // mgrender: renders a map set under a capture's flash lights (or a preset)
-// and writes gamma-encoded NN.png renders plus an all.png mosaic.
+// and writes gamma-encoded NN.png renders plus an all.png mosaic; with
+// --envmap, relit stills or a turntable under an environment map instead
+// (relight.h).
 #include <torch/torch.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/engine/capture.h"
 #include "core/engine/flash_renderer.h"
@@ -13,6 +16,7 @@
 #include "core/io/capture_io.h"
 #include "core/io/map_io.h"
 #include "tools/mgrender/presets.h"
+#include "tools/mgrender/relight.h"
 
 namespace {
 
@@ -27,6 +31,8 @@ struct Options {
   double height_cm = 0;
   double light_power = 0;
   int threads = 0;
+  mg::RelightOptions relight;
+  std::vector<double> point_light;  // x,y,z cm
 };
 
 mg::StatusOr<torch::Tensor> LoadMaps(const std::string& path) {
@@ -68,8 +74,35 @@ mg::StatusOr<mg::Lighting> ChooseLighting(const Options& o) {
   return lighting;
 }
 
+mg::Status Relight(const Options& o, const torch::Tensor& maps) {
+  if (!o.capture.empty() || !o.preset.empty()) {
+    return mg::InvalidArgumentError(
+        "--envmap renders without flashes; drop --capture and --preset");
+  }
+  mg::RelightOptions r = o.relight;
+  r.out = o.out;
+  r.format = o.format;
+  if (o.im_size_cm > 0) r.ibl.map_size_cm = o.im_size_cm;
+  if (!o.point_light.empty()) {
+    r.ibl.point_light = true;
+    const double power = o.light_power > 0 ? o.light_power : 1500;
+    for (int k = 0; k < 3; ++k) {
+      r.ibl.light.position_cm[k] = o.point_light[k];
+      r.ibl.light.power[k] = power;
+    }
+  }
+  if (r.ibl.resolution % 2 != 0) {
+    return mg::InvalidArgumentError("--resolution must be even (video)");
+  }
+  return mg::RunRelight(maps, r);
+}
+
 mg::Status Run(const Options& o) {
   MG_ASSIGN_OR_RETURN(torch::Tensor maps, LoadMaps(o.maps));
+  if (!o.relight.envmap.empty()) return Relight(o, maps);
+  if (o.format == "exr") {
+    return mg::InvalidArgumentError("--format exr needs --envmap");
+  }
   MG_ASSIGN_OR_RETURN(mg::Lighting lighting, ChooseLighting(o));
   const auto dtype = o.dtype == "float32" ? torch::kFloat32 : torch::kFloat64;
   maps = maps.to(dtype);
@@ -100,16 +133,48 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--capture", o.capture,
                  "capture folder (calibration txt files are enough)");
-  app.add_option("--out", o.out, "output folder for NN.png and all.png")
+  app.add_option("--out", o.out,
+                 "output folder for NN.png and all.png (or the relit "
+                 "outputs of --envmap)")
       ->required();
-  app.add_option("--format", o.format, "png8 or png16")
-      ->check(CLI::IsMember({"png8", "png16"}));
+  app.add_option("--format", o.format,
+                 "png8 or png16; with --envmap also exr (linear radiance)")
+      ->check(CLI::IsMember({"png8", "png16", "exr"}));
   app.add_option("--preset", o.preset, mg::PresetHelp())
       ->check(CLI::IsMember(mg::PresetNames()));
   app.add_option("--im-size", o.im_size_cm,
-                 "preset: side of the material square, cm");
+                 "preset: side of the material square, cm; --envmap: side of "
+                 "one copy of the maps (default 10.88)");
   app.add_option("--height", o.height_cm, "preset: flash height, cm");
-  app.add_option("--light-power", o.light_power, "preset: light power");
+  app.add_option("--light-power", o.light_power,
+                 "preset or --point-light: light power (default 1500)");
+  app.add_option("--envmap", o.relight.envmap,
+                 "relight under an equirectangular .hdr/.exr environment, or "
+                 "'default' for the built-in studio");
+  app.add_option("--turntable", o.relight.turntable,
+                 "--envmap: frames of one turn about the normal (0: a still)")
+      ->check(CLI::Range(0, 3600));
+  app.add_option("--tilt", o.relight.ibl.tilt_deg,
+                 "--envmap: camera angle off the normal, degrees (default 30)")
+      ->check(CLI::Range(0.0, 80.0));
+  app.add_option("--rotation", o.relight.rotation_deg,
+                 "--envmap still: turn of the square, degrees");
+  app.add_option("--tiles", o.relight.ibl.tiles,
+                 "--envmap: the square holds TILES x TILES copies of the maps")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--resolution", o.relight.ibl.resolution,
+                 "--envmap: frame size, pixels (default 512)")
+      ->check(CLI::Range(16, 4096));
+  app.add_option("--samples", o.relight.ibl.samples,
+                 "--envmap: specular samples per pixel (default 64)")
+      ->check(CLI::Range(1, 4096));
+  app.add_option("--exposure", o.relight.exposure_stops,
+                 "--envmap: exposure in stops (default 0)");
+  app.add_option("--point-light", o.point_light,
+                 "--envmap: add a point light at X Y Z (cm, material frame)")
+      ->expected(3);
+  app.add_option("--device", o.relight.device, "--envmap: cpu or cuda")
+      ->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--dtype", o.dtype, "render precision")
       ->check(CLI::IsMember({"float32", "float64"}));
   app.add_option("--threads", o.threads,
