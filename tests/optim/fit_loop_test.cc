@@ -58,7 +58,63 @@ TEST(FitLoop, ConvergesOnABowl) {
   EXPECT_LT(out->total[0], 1e-3);
 }
 
+// Records the variables after every step (events without a message) and
+// after each non-finite step's rollback (the event that says so).
+struct Trace : ProgressSink {
+  explicit Trace(std::vector<torch::Tensor> watched) : watched(watched) {}
+  void OnProgress(const ProgressEvent& e) override {
+    std::vector<torch::Tensor> now;
+    for (const auto& t : watched) now.push_back(t.detach().clone());
+    if (e.message.empty()) {
+      steps.push_back(now);
+    } else if (e.message.find("non-finite") != std::string::npos) {
+      rollbacks.push_back(now);
+      rollback_at.push_back(steps.size());
+    }
+  }
+  std::vector<torch::Tensor> watched;
+  std::vector<std::vector<torch::Tensor>> steps, rollbacks;
+  std::vector<size_t> rollback_at;  // steps seen before each rollback
+};
+
+// Fresh Adam moves every coordinate by exactly lr per step while the bowl's
+// far target keeps the gradient's sign, so step sizes read off the trace.
 TEST(FitLoop, SurvivesInjectedNanByRollingBackAndHalvingLr) {
+  Bowl bowl;
+  bowl.target = torch::full({1, 4}, 100.0f);
+  auto problem = bowl.Problem();
+  Trace trace({bowl.x});
+  FitContext ctx;
+  ctx.progress = &trace;
+  ctx.inject_nan_at = {5};  // the loss of the 6th step is NaN
+  auto s = Settings(12);
+  s.optimizer = OptimizerMode::kPublicFreshAdam;
+  auto out = RunFit(problem, s, ctx);
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  EXPECT_EQ(ctx.nonfinite_events, 1);
+  EXPECT_EQ(out->iterations, 12);  // the bad step is retried, not counted
+  ASSERT_EQ(trace.rollback_at.size(), 1u);
+  const size_t k = trace.rollback_at[0];
+  ASSERT_EQ(k, 5u);
+  ASSERT_GE(trace.steps.size(), k + 2);
+  // Rolled back: not left at the variables whose loss was NaN, but put
+  // back to an earlier good state (the one before the step that led there).
+  const auto& restored = trace.rollbacks[0][0];
+  EXPECT_FALSE(torch::equal(restored, trace.steps[k - 1][0]))
+      << "the NaN step was skipped, not rolled back";
+  EXPECT_TRUE(torch::allclose(restored, trace.steps[k - 2][0]))
+      << restored << " vs " << trace.steps[k - 2][0];
+  // Every step before moved lr; every step after the rollback moves lr/2.
+  auto move = [&](const torch::Tensor& a, const torch::Tensor& b) {
+    return (a - b).abs().max().item<double>();
+  };
+  EXPECT_NEAR(move(trace.steps[1][0], trace.steps[0][0]), 0.1, 1e-5);
+  EXPECT_NEAR(move(trace.steps[k][0], restored), 0.05, 1e-5);
+  EXPECT_NEAR(move(trace.steps[k + 1][0], trace.steps[k][0]), 0.05, 1e-5);
+  EXPECT_TRUE(torch::isfinite(bowl.x).all().item<bool>());
+}
+
+TEST(FitLoop, NanOnTwoCallsInARowStillConverges) {
   Bowl bowl;
   bowl.poison = [](int call) { return call == 5 || call == 6; };
   auto problem = bowl.Problem();
@@ -66,9 +122,44 @@ TEST(FitLoop, SurvivesInjectedNanByRollingBackAndHalvingLr) {
   auto out = RunFit(problem, Settings(300), ctx);
   ASSERT_TRUE(out.ok()) << out.status().ToString();
   EXPECT_EQ(ctx.nonfinite_events, 2);
-  EXPECT_EQ(out->iterations, 300);  // bad steps are retried, not counted
-  EXPECT_TRUE(std::isfinite(out->total[0]));
+  EXPECT_EQ(out->iterations, 300);
   EXPECT_LT(out->total[0], 1e-2);
+}
+
+// Two groups, one per phase; the loss depends on both, so each has a
+// gradient in every phase and only the schedule keeps one still.
+TEST(FitLoop, TheGroupAPhaseDoesNotStepStaysBitIdentical) {
+  auto a = torch::zeros({1, 3}).set_requires_grad(true);
+  auto b = torch::zeros({1, 2}).set_requires_grad(true);
+  FitProblem p;
+  p.groups.push_back({"wplus", {a}, {Phase::kWPlus}});
+  p.groups.push_back({"noise", {b}, {Phase::kNoise}});
+  p.alternates = true;
+  std::vector<Phase> phases;
+  p.evaluate = [&](Phase phase) {
+    phases.push_back(phase);
+    auto l = (a - 1).pow(2).sum(1) + (b + 2).pow(2).sum(1);
+    return LossTerms{l, torch::zeros_like(l), l};
+  };
+  Trace trace({a, b});
+  FitContext ctx;
+  ctx.progress = &trace;
+  auto s = Settings(12);
+  s.phase_steps = 3;
+  ASSERT_TRUE(RunFit(p, s, ctx).ok());
+  ASSERT_EQ(trace.steps.size(), 12u);
+  std::vector<torch::Tensor> before = {torch::zeros({1, 3}),
+                                       torch::zeros({1, 2})};
+  for (int i = 0; i < 12; ++i) {
+    const bool wplus = (i / 3) % 2 == 0;
+    EXPECT_EQ(phases[i], wplus ? Phase::kWPlus : Phase::kNoise) << i;
+    const auto& now = trace.steps[i];
+    const int still = wplus ? 1 : 0, moving = 1 - still;
+    EXPECT_TRUE(torch::equal(now[still], before[still]))
+        << "step " << i << " moved the " << p.groups[still].name << " group";
+    EXPECT_FALSE(torch::equal(now[moving], before[moving])) << "step " << i;
+    before = now;
+  }
 }
 
 TEST(FitLoop, PersistentNanFailsWithAClearReason) {
