@@ -5,7 +5,8 @@
 //   latent_const_N_256.pt    its noise maps, list of L-1 "latent_const_noise"
 //   vgg19-dcbb9e9d.pth or vgg19.pth  torchvision VGG-19      "vgg19"
 //   vgg_conv.pt              old-pipeline VGG-19             "vgg_conv"
-// The torchvision weights (new pipeline, §5.1) win when both VGG files exist.
+// The torchvision weights (new pipeline, docs/model-format.md §5.1) win
+// when both VGG files exist.
 // A `.pth` path instead of a directory loads the generator alone.
 #include "core/engine/model.h"
 

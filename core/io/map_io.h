@@ -11,7 +11,7 @@
 namespace mg {
 
 // maps: encoded [1,9,H,W] (or [9,H,W]). Writes dif.png, nom.png, rgh.png,
-// spe.png and tex.png with the public quantisation (§3.4).
+// spe.png and tex.png with the public quantisation (docs/model-format.md §3.4).
 Status WriteMapPngs(const torch::Tensor& maps, const std::string& dir);
 
 // Reads the four PNGs back to encoded [1,9,H,W] (§3.5). resolution 0 keeps

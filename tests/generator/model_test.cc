@@ -96,7 +96,8 @@ TEST(VggTest, BothConventionsMatchATorchReference) {
   torch::manual_seed(2);
   const torch::Tensor x = torch::rand({2, 3, 32, 32}, torch::kFloat64);
   mg::testing::WriteFloat64(dir + "/x.f64", x);
-  // The reference runs the public recipes with torch.nn.functional (§5).
+  // The reference runs the public recipes with torch.nn.functional
+  // (docs/model-format.md §5).
   const std::string script =
       "import sys, torch, torch.nn.functional as F\n"
       "x = torch.from_numpy(__import__('numpy').fromfile(sys.argv[1]))"

@@ -1,5 +1,5 @@
 // Each StyleGAN2 operation against a direct transcription of the formulas
-// of checkpoint.md §2 (explicit loops / per-sample weights, float64).
+// of docs/model-format.md §2 (explicit loops / per-sample weights, float64).
 #include "core/engine/stylegan2/ops.h"
 
 #include <gtest/gtest.h>

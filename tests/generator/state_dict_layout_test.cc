@@ -23,7 +23,7 @@ TEST(StateDictLayoutTest, PublicConfigurationMatchesTheFactSheetTotals) {
     for (int64_t d : s.shape) n *= d;
     (s.parameter ? params : buffers) += n;
   }
-  EXPECT_EQ(params, 30052044);  // fact sheet §1.3
+  EXPECT_EQ(params, 30052044);  // docs/model-format.md §1.1
   EXPECT_EQ(buffers, 175360);   // w_avg 512 + noises 174736 + 7 kernels x 16
 }
 

@@ -25,7 +25,7 @@ TEST(TorchFileTest, ZipAndLegacyStateDictsHoldTheSameTensors) {
   ASSERT_TRUE(zip.ok()) << zip.status().ToString();
   ASSERT_TRUE(legacy.ok()) << legacy.status().ToString();
   // 16 mapping keys, w_avg, const; block 0 has 6 + 4 keys, each later
-  // block 7 + 6 + 4 (fact sheet §1.3); the skip kernel. 131 at 256^2.
+  // block 7 + 6 + 4 (docs/model-format.md §1.3); the skip kernel. 131 at 256^2.
   EXPECT_EQ(zip->size(), 16u + 1 + 1 + 10 + 3 * 17 + 1);
   ASSERT_EQ(zip->size(), legacy->size());
   for (const auto& [key, t] : *zip) {

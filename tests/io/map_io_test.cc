@@ -1,4 +1,5 @@
-// The public map PNGs (§3.4/§3.5), the float maps file and render files.
+// The public map PNGs (docs/model-format.md §3.4/§3.5), the float maps
+// file and render files.
 #include "core/io/map_io.h"
 
 #include <gtest/gtest.h>

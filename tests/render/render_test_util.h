@@ -33,7 +33,7 @@ inline double EncodeGamma(double linear) {
   return 2 * std::pow(linear, 1 / 2.2) - 1;
 }
 
-// Centre of pixel k along one axis (§6.1), cm.
+// Centre of pixel k along one axis (docs/model-format.md §6.1), cm.
 inline double PixelCentre(int64_t k, int64_t res, double im_size_cm) {
   return ((k + 0.5) / res - 0.5) * im_size_cm;
 }

@@ -46,7 +46,8 @@ mg::StatusOr<torch::Tensor> WriteMaterial(const torch::Tensor& raw,
       mg::ClampEncodedMaps(raw, mg::RoughnessClamp::kLatent);  // [1,9,H,W]
   const torch::Tensor render = renderer.Render(maps)[0][0];    // [3,H,W]
   MG_RETURN_IF_ERROR(mg::WritePng(dir + "/render.png", render));
-  // Display encodings of §3.4: (t + 1) / 2, normals as (n + 1) / 2.
+  // Display encodings of docs/model-format.md §3.4: (t + 1) / 2, normals
+  // as (n + 1) / 2.
   const torch::Tensor m = maps[0];
   auto shown = [](const torch::Tensor& t) { return ((t + 1) / 2).clamp(0, 1); };
   const torch::Tensor normal = mg::ReconstructNormal(

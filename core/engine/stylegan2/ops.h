@@ -1,4 +1,4 @@
-// The StyleGAN2 operations of checkpoint.md §2, on batched tensors.
+// The StyleGAN2 operations of docs/model-format.md §2, on batched tensors.
 // Modulation is applied to the activations (x * s, shared weight, outputs
 // scaled by the demodulation coefficients), which equals per-sample
 // weights W * s * d without building them.
