@@ -1,11 +1,22 @@
 # One GoogleTest binary per folder: tests/<area>/*.cc -> test_<area>.
-# tests/fixtures/ holds generators run at test time (not a test binary).
+# tests/fixtures/ holds generators run at test time (not a test binary) and
+# the files the tests read; tests/fuzz/ is its own clang project (scripts/fuzz).
 include(GoogleTest)
+# The executables each area's tests run: building test_<area> builds them,
+# so ctest never runs a stale or missing tool.
+set(MG_TEST_TOOLS_service mgserver mgclient mg_fsync_log)
+set(MG_TEST_TOOLS_deploy mgserver mgclient)
+set(MG_TEST_TOOLS_bench mgbench)
+set(MG_TEST_TOOLS_render mgrender)
+set(MG_TEST_TOOLS_generator mgmodel)
+# LD_PRELOAD shim recording fsync'd paths (tests/service/durability_test.cc).
+add_library(mg_fsync_log MODULE fixtures/fsync_log.cc)
+target_link_libraries(mg_fsync_log PRIVATE ${CMAKE_DL_LIBS})
 file(GLOB MG_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${MG_TEST_DIRS})
   get_filename_component(area ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND NOT area STREQUAL "fixtures")
+  if(IS_DIRECTORY ${dir} AND NOT area MATCHES "^(fixtures|fuzz)$")
     file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cc)
     if(srcs)
       add_executable(test_${area} ${srcs})
@@ -14,15 +25,28 @@ foreach(dir ${MG_TEST_DIRS})
       if(TARGET mg_service AND area MATCHES "^(service|deploy)$")
         target_link_libraries(test_${area} PRIVATE mg_service)
       endif()
-      if(area STREQUAL "service")
+      if(area MATCHES "^(service|client)$")
         target_link_libraries(test_${area} PRIVATE mg_client)
       endif()
+      if(area STREQUAL "service")
+        # Raw-photo submissions use the registration tests' synthetic photos.
+        target_sources(test_${area} PRIVATE
+                       ${CMAKE_CURRENT_SOURCE_DIR}/registration/synthetic_capture.cc)
+        target_compile_definitions(test_${area} PRIVATE
+                                   MG_FSYNC_LOG_LIB="$<TARGET_FILE:mg_fsync_log>")
+      endif()
       target_precompile_headers(test_${area} REUSE_FROM mg_engine)
+      if(MG_TEST_TOOLS_${area})
+        add_dependencies(test_${area} ${MG_TEST_TOOLS_${area}})
+      endif()
       target_compile_definitions(test_${area} PRIVATE
         MG_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
         MG_BINARY_DIR="${CMAKE_BINARY_DIR}")
+      # A skipped test fails: the suite installs its own dependencies
+      # (scripts/setup), so a skip would only hide a missing one.
       gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
-                           PROPERTIES LABELS ${area})
+                           PROPERTIES LABELS ${area}
+                           FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
     endif()
   endif()
 endforeach()

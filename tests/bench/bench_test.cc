@@ -2,6 +2,7 @@
 // and checks bench.json: the schema the acceptance check reads, clocks that
 // only move forward, and finite errors in the range of [0,1] pixel values.
 #include <gtest/gtest.h>
+#include <stdlib.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -18,11 +19,13 @@ using nlohmann::json;
 
 const std::string kBinary = std::string(MG_BINARY_DIR) + "/bench/mgbench";
 
+// A new folder per call: concurrent or repeated runs never share one.
 fs::path FreshDir(const std::string& name) {
-  auto dir = fs::temp_directory_path() / ("mg_test_bench_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  std::string tmpl =
+      (fs::temp_directory_path() / ("mg_test_bench_" + name + "_XXXXXX"))
+          .string();
+  if (!mkdtemp(tmpl.data())) ADD_FAILURE() << "mkdtemp " << tmpl;
+  return tmpl;
 }
 
 int RunBench(const std::string& args, const fs::path& out) {
@@ -85,6 +88,7 @@ TEST(Mgbench, MinimalMatrixWritesAValidBenchJson) {
   // Plots: one per scene and one per config.
   EXPECT_TRUE(fs::exists(out / "plots" / "scene-diffuse.png"));
   EXPECT_TRUE(fs::exists(out / "plots" / "config-public.png"));
+  if (!HasFailure()) fs::remove_all(out);  // kept for a look when it failed
 }
 
 TEST(Mgbench, StabilityStressEndsWithFiniteMapsOnly) {
@@ -102,6 +106,7 @@ TEST(Mgbench, StabilityStressEndsWithFiniteMapsOnly) {
   EXPECT_EQ(summary.at("nonfinite_events").get<int>(), events);
   EXPECT_TRUE(std::isfinite(
       s.at("precision").at("relative_loss_difference").get<double>()));
+  if (!HasFailure()) fs::remove_all(out);
 }
 
 TEST(Mgbench, RejectsUnknownConfigsByName) {
@@ -112,6 +117,7 @@ TEST(Mgbench, RejectsUnknownConfigsByName) {
   std::string text((std::istreambuf_iterator<char>(log)),
                    std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("unknown config 'nosuch'"), std::string::npos) << text;
+  if (!HasFailure()) fs::remove_all(out);
 }
 
 }  // namespace

@@ -169,9 +169,8 @@ class Server {
 
 // The ConfigMap, compose file and image may only use options the server has.
 TEST(LiveMetrics, ServerAcceptsEveryOptionTheDeploymentUses) {
-  if (!IsExecutable(BinaryPath("server/mgserver"))) {
-    GTEST_SKIP() << "server/mgserver is not built";
-  }
+  ASSERT_TRUE(IsExecutable(BinaryPath("server/mgserver")))
+      << "server/mgserver is missing";
   const CommandResult help =
       RunCommand({BinaryPath("server/mgserver"), "--help"});
   const json contract =
@@ -188,9 +187,8 @@ TEST(LiveMetrics, ServerAcceptsEveryOptionTheDeploymentUses) {
 // The image always passes --model /models; a fresh, empty model volume (the
 // compose default) must still give a serving, per-pixel-only server.
 TEST(LiveMetrics, ServerStartsWithTheImagesEmptyModelVolume) {
-  if (!IsExecutable(BinaryPath("server/mgserver"))) {
-    GTEST_SKIP() << "server/mgserver is not built";
-  }
+  ASSERT_TRUE(IsExecutable(BinaryPath("server/mgserver")))
+      << "server/mgserver is missing";
   TempDir dir;
   const std::string models = dir.path() + "/models";
   ASSERT_EQ(RunCommand({"mkdir", models}).exit_code, 0);
@@ -200,9 +198,8 @@ TEST(LiveMetrics, ServerStartsWithTheImagesEmptyModelVolume) {
 }
 
 TEST(LiveMetrics, ServerExposesEverythingTheDeploymentUses) {
-  if (!IsExecutable(BinaryPath("server/mgserver"))) {
-    GTEST_SKIP() << "server/mgserver is not built";
-  }
+  ASSERT_TRUE(IsExecutable(BinaryPath("server/mgserver")))
+      << "server/mgserver is missing";
   TempDir dir;
   const int grpc_port = FreePort();
   const int metrics_port = FreePort();
@@ -228,12 +225,12 @@ TEST(LiveMetrics, ServerExposesEverythingTheDeploymentUses) {
   EXPECT_EQ(promtool.exit_code, 0) << promtool.output;
 
   // The Docker HEALTHCHECK's command, against this server.
-  if (IsExecutable(BinaryPath("client/mgclient"))) {
-    const CommandResult health =
-        RunCommand({BinaryPath("client/mgclient"), "--server",
-                    "127.0.0.1:" + std::to_string(grpc_port), "health"});
-    EXPECT_EQ(health.exit_code, 0) << health.output;
-  }
+  ASSERT_TRUE(IsExecutable(BinaryPath("client/mgclient")))
+      << "client/mgclient is missing";
+  const CommandResult health =
+      RunCommand({BinaryPath("client/mgclient"), "--server",
+                  "127.0.0.1:" + std::to_string(grpc_port), "health"});
+  EXPECT_EQ(health.exit_code, 0) << health.output;
 }
 
 }  // namespace

@@ -18,7 +18,7 @@ std::string Tool() { return std::string(MG_BINARY_DIR) + "/tools/mgmodel"; }
 
 TEST(MgmodelCliTest, InfoAndGenerateRawMatchTheReference) {
   struct stat st {};
-  if (stat(Tool().c_str(), &st) != 0) GTEST_SKIP() << "mgmodel not built";
+  ASSERT_EQ(stat(Tool().c_str(), &st), 0) << Tool() << " is missing";
   const auto& f = GetFixtures();
   const std::string dir = FreshDir("cli");
   ASSERT_EQ(Shell(Tool() + " info " + f.zip + " > " + dir + "/info.txt"), 0);

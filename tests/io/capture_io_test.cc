@@ -189,7 +189,8 @@ TEST(LoadCapture, MissingFolderIsNotFound) {
   EXPECT_EQ(capture.status().code(), StatusCode::kNotFound);
 }
 
-// The public JSON (§6.3): idx selects rows and photo names in target_dir.
+// The public JSON (docs/model-format.md §6.3): idx selects rows and photo
+// names in target_dir.
 std::string PublicJson(const std::string& extra = "") {
   return R"({"_comment": "in cm uint", "target_dir": "target",
              "im_size": 10.88, "idx": [0, 2],)" +
@@ -277,7 +278,6 @@ TEST(WriteCapture, RoundTripsPositionsExactly) {
 
 TEST(LoadCapture, BundledSampleCapture) {
   const auto dir = fs::path(MG_SOURCE_DIR) / "samples" / "cards-blue";
-  if (!fs::exists(dir)) GTEST_SKIP() << "samples/cards-blue not made yet";
   auto capture = LoadCapture(dir.string());
   ASSERT_TRUE(capture.ok()) << capture.status().ToString();
   EXPECT_EQ(capture->num_views(), 7);

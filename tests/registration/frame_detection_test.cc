@@ -22,13 +22,14 @@ TEST(FrameGeometry, TagLayoutRunsClockwiseFromTopLeft) {
   EXPECT_EQ(FrameTagCentreUnits(15), cv::Point2d(-8, 4));
 }
 
-// The print in shared/ is the ground truth of the layout; our rendering of
-// it (from libapriltag's codes) must agree on every tag pixel.
-TEST(FrameGeometry, RenderedPrintMatchesSharedPrint) {
+// The printed frame (vendored in tests/fixtures/capture-frame/) is the
+// ground truth of the layout; our rendering of it (from libapriltag's
+// codes) must agree on every tag pixel.
+TEST(FrameGeometry, RenderedPrintMatchesThePrintedFrame) {
   const std::string path = std::string(MG_SOURCE_DIR) +
-                           "/../shared/capture-frame/tag36h11_print.png";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+                           "/tests/fixtures/capture-frame/tag36h11_print.png";
   const cv::Mat shared = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(shared.empty()) << "cannot read " << path;
   ASSERT_EQ(shared.cols, 704);
   const cv::Mat ours = RenderFramePrint(32);
   ASSERT_EQ(ours.size(), shared.size());

@@ -52,7 +52,6 @@ TEST(RendererGradients, MatchFiniteDifferencesForEveryInput) {
 
   const double eps = 1e-6;
   auto flat = s.maps.clone().view(-1);
-  double worst = 0;
   for (int64_t i = 0; i < flat.numel(); ++i) {
     const double saved = flat[i].item<double>();
     flat[i] = saved + eps;
@@ -62,7 +61,6 @@ TEST(RendererGradients, MatchFiniteDifferencesForEveryInput) {
     flat[i] = saved;
     const double fd = (up - down) / (2 * eps);
     const double ad = grad_maps.view(-1)[i].item<double>();
-    worst = std::max(worst, std::abs(fd - ad) / (1e-3 + std::abs(fd)));
     EXPECT_NEAR(ad, fd, 1e-6 * (1 + std::abs(fd)))
         << "map channel " << (i / (SmoothSetup::kRes * SmoothSetup::kRes));
   }

@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 
 TEST(Mgrender, MatchesReferenceOnMapPngs) {
   const fs::path tool = fs::path(MG_BINARY_DIR) / "tools" / "mgrender";
-  if (!fs::exists(tool)) GTEST_SKIP() << "build the mgrender target first";
-  if (!testing::HaveNumpy()) GTEST_SKIP() << "numpy is not installed";
+  ASSERT_TRUE(fs::exists(tool)) << tool << " is missing";
+  ASSERT_TRUE(testing::HaveNumpy()) << "numpy is not installed";
   const fs::path dir = fs::path(MG_BINARY_DIR) / "test_tmp" / "mgrender";
   fs::remove_all(dir);
   fs::create_directories(dir / "capture");
@@ -62,7 +62,7 @@ TEST(Mgrender, MatchesReferenceOnMapPngs) {
 
 TEST(Mgrender, PresetNeedsNoCaptureAndBadInputFails) {
   const fs::path tool = fs::path(MG_BINARY_DIR) / "tools" / "mgrender";
-  if (!fs::exists(tool)) GTEST_SKIP() << "build the mgrender target first";
+  ASSERT_TRUE(fs::exists(tool)) << tool << " is missing";
   const fs::path dir = fs::path(MG_BINARY_DIR) / "test_tmp" / "mgrender_preset";
   fs::remove_all(dir);
   ASSERT_TRUE(

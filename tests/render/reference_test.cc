@@ -1,5 +1,6 @@
 // The renderer against tests/fixtures/reference_render.py, an independent
-// float64 numpy implementation of the public renderer (fact sheet §6).
+// float64 numpy implementation of the public renderer
+// (docs/model-format.md §6).
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -42,7 +43,8 @@ Lighting RandomLighting(torch::Generator& gen, int64_t views) {
 }
 
 TEST(ReferenceRenderer, MatchesIndependentFloat64Reference) {
-  if (!HaveNumpy()) GTEST_SKIP() << kPython << " with numpy is not installed";
+  // scripts/setup installs numpy: its absence is a failure, not a skip.
+  ASSERT_TRUE(HaveNumpy()) << kPython << " with numpy is not installed";
   auto gen = at::make_generator<at::CPUGeneratorImpl>(1234);
   for (int trial = 0; trial < 3; ++trial) {
     const int64_t res = 16 + 8 * trial;
