@@ -1,7 +1,11 @@
 #include "server/config.h"
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <thread>
+
+#include "server/jobs/admission.h"
 
 namespace mg::server {
 
@@ -62,6 +66,50 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "shutdown-grace-seconds", c.shutdown_grace_s,
       "on SIGTERM, wait this long for running jobs before checkpointing")
       ->check(CLI::NonNegativeNumber);
+  Add(app, "max-label-bytes", c.max_label_bytes, "bytes of a job label")
+      ->check(CLI::Range(0, 1 << 20));
+  Add(app, "max-idempotency-key-bytes", c.max_idempotency_key_bytes,
+      "bytes of an idempotency key")
+      ->check(CLI::Range(0, 1 << 20));
+  Add(app, "max-uploads", c.max_uploads, "uploads in progress, all tenants")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "tenant-max-uploads", c.tenant_max_uploads,
+      "uploads in progress per tenant")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "max-staging-bytes", c.max_staging_bytes,
+      "declared bytes of the uploads in progress, all tenants")
+      ->check(CLI::PositiveNumber);
+  Add(app, "upload-idle-timeout", c.upload_idle_timeout_s,
+      "seconds an upload stream may send nothing before it is dropped")
+      ->check(CLI::PositiveNumber);
+  Add(app, "store", c.store,
+      "job store: sqlite (DATA/jobs.db) or postgresql://USER@HOST:PORT/DB "
+      "shared by replicas");
+  Add(app, "replica", c.replica,
+      "this server's name among replicas (default: host name + pid)");
+  Add(app, "lease-seconds", c.lease_seconds,
+      "a running job's lease; a replica silent this long loses its jobs")
+      ->check(CLI::Range(1.0, 3600.0));
+  Add(app, "max-crashes", c.max_crashes,
+      "a job whose runs died with the server this many times in a row "
+      "without progress fails at start-up instead of running again")
+      ->check(CLI::Range(1, 1000));
+  Add(app, "checkpoint-seconds", c.checkpoint_seconds,
+      "seconds of optimisation between a job's progress marks")
+      ->check(CLI::PositiveNumber);
+  Add(app, "max-job-memory", c.max_job_memory,
+      "bytes a job may need at its estimated peak (0: 70% of the least of "
+      "the cgroup limit, free address space and RAM, split between workers)")
+      ->check(CLI::NonNegativeNumber);
+  Add(app, "limit-iterations", c.limit_iterations,
+      "cap on options.iterations, max_iterations, refine_iterations (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  Add(app, "limit-resolution", c.limit_resolution,
+      "cap on working and refine resolutions (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  Add(app, "limit-time-budget", c.limit_time_budget_s,
+      "cap on options.time_budget_s in seconds (0: none)")
+      ->check(CLI::NonNegativeNumber);
   app.set_version_flag("--version", c.version);
   try {
     app.parse(argc, argv);
@@ -76,6 +124,29 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   }
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgumentError("--tls-cert and --tls-key go together");
+  }
+  if (c.store != "sqlite" && c.store.rfind("postgresql://", 0) != 0 &&
+      c.store.rfind("postgres://", 0) != 0) {
+    return InvalidArgumentError("--store " + c.store +
+                                ": expected sqlite or a postgresql:// URL");
+  }
+  if (c.replica.empty()) {
+    char host[256] = {};
+    gethostname(host, sizeof(host) - 1);
+    c.replica = std::string(host) + "-" + std::to_string(getpid());
+  }
+  if (c.max_job_memory == 0) {
+    c.max_job_memory = DefaultJobMemoryBytes(c.workers);
+  }
+  // The name is a folder (DATA/staging/NAME) and a database key.
+  if (c.replica.empty() || c.replica.size() > 128 ||
+      c.replica.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMN"
+                                  "OPQRSTUVWXYZ0123456789._-") !=
+          std::string::npos ||
+      c.replica[0] == '.') {
+    return InvalidArgumentError(
+        "--replica " + c.replica +
+        ": use 1-128 letters, digits, '.', '_' or '-', not starting with '.'");
   }
   if (c.threads_per_worker == 0) {
     int hw = static_cast<int>(std::thread::hardware_concurrency());

@@ -28,6 +28,29 @@ struct ServerConfig {
   int tenant_max_queued = 32;    // 0: no per-tenant limit
   int64_t tenant_max_bytes = 0;  // stored input+output; 0: no limit
   double shutdown_grace_s = 5;   // let running jobs finish on SIGTERM
+  // Submissions (issue 12): free-text bounds and upload admission. The
+  // defaults admit 16 concurrent uploads of a tenant, 64 in all, holding at
+  // most 4 GiB of staging; a stream idle this long is dropped.
+  int max_label_bytes = 256;
+  int max_idempotency_key_bytes = 128;
+  int max_uploads = 64;
+  int tenant_max_uploads = 16;
+  int64_t max_staging_bytes = int64_t{4} << 30;
+  double upload_idle_timeout_s = 60;
+  // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
+  // folder) or a postgresql:// URL shared by replicas on one data folder.
+  std::string store = "sqlite";
+  std::string replica;        // empty: host name + process id
+  double lease_seconds = 30;  // a replica renews its leases every third
+  bool shared_store() const { return store != "sqlite"; }
+  // Run-side hardening (issue 12): poison-job quarantine and admission by
+  // cost (server/jobs/admission.h, progress_mark.h).
+  int max_crashes = 3;                 // runs that died without progress
+  double checkpoint_seconds = 2;       // progress marks while optimising
+  int64_t max_job_memory = 0;          // bytes; 0: DefaultJobMemoryBytes()
+  int limit_iterations = 1000000;      // 0: no cap
+  int limit_resolution = 4096;         // 0: no cap
+  double limit_time_budget_s = 86400;  // 0: no cap
   std::string version = "0.1.0";
 };
 

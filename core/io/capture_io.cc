@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -172,23 +173,19 @@ StatusOr<torch::Tensor> PowerTensor(std::vector<double> p,
 
 // Photos NN.<ext> of a text-format folder: contiguous indices from 0.
 StatusOr<std::vector<fs::path>> ListPhotos(const fs::path& dir) {
-  static const std::regex kPhoto(R"((\d+)\.(png|jpe?g|heic|heif))",
-                                 std::regex::icase);
   std::map<int, fs::path> by_index;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    std::smatch m;
-    if (!entry.is_regular_file() || !std::regex_match(name, m, kPhoto)) {
-      continue;
-    }
-    const int index = std::stoi(m[1].str());
-    auto [it, inserted] = by_index.emplace(index, entry.path());
+    if (!entry.is_regular_file()) continue;
+    MG_ASSIGN_OR_RETURN(std::optional<int> index, PhotoViewIndex(name));
+    if (!index) continue;
+    auto [it, inserted] = by_index.emplace(*index, entry.path());
     if (!inserted) {
       return InvalidArgumentError(
           "capture folder " + dir.string() + ": two photos for view " +
-          std::to_string(index) + " (" + it->second.filename().string() + ", " +
-          name + ")");
+          std::to_string(*index) + " (" + it->second.filename().string() +
+          ", " + name + ")");
     }
   }
   if (ec) {
@@ -211,25 +208,40 @@ StatusOr<std::vector<fs::path>> ListPhotos(const fs::path& dir) {
   return photos;
 }
 
+Status CheckPhotoCount(const fs::path& dir, size_t photos, int64_t views) {
+  if (static_cast<int64_t>(photos) == views) return OkStatus();
+  return InvalidArgumentError("capture folder " + dir.string() + ": " +
+                              std::to_string(photos) +
+                              " photos (00.png...) but " + kCameraFile +
+                              " has " + std::to_string(views) + " rows");
+}
+
+// Every photo square and of the first photo's size; `image` is [3,H,W].
+Status CheckPhotoShape(const fs::path& path, const torch::Tensor& image,
+                       const fs::path& first_path, int64_t first_side) {
+  const int64_t h = image.size(1), w = image.size(2);
+  const std::string name = path.filename().string();
+  if (h != w) {
+    return InvalidArgumentError("photo " + name + " is " + std::to_string(w) +
+                                "x" + std::to_string(h) +
+                                "; capture photos must be square crops");
+  }
+  if (first_side > 0 && h != first_side) {
+    return InvalidArgumentError(
+        "photo " + name + " is " + std::to_string(w) + "x" + std::to_string(h) +
+        " but " + first_path.filename().string() + " is " +
+        std::to_string(first_side) + "x" + std::to_string(first_side));
+  }
+  return OkStatus();
+}
+
 // Reads the photos, all square and of one size: [N,3,H,W].
 StatusOr<torch::Tensor> ReadPhotos(const std::vector<fs::path>& paths) {
   std::vector<torch::Tensor> images;
   for (const auto& path : paths) {
     MG_ASSIGN_OR_RETURN(torch::Tensor image, ReadImageRgb(path.string()));
-    const int64_t h = image.size(1), w = image.size(2);
-    const std::string name = path.filename().string();
-    if (h != w) {
-      return InvalidArgumentError("photo " + name + " is " + std::to_string(w) +
-                                  "x" + std::to_string(h) +
-                                  "; capture photos must be square crops");
-    }
-    if (!images.empty() && h != images[0].size(1)) {
-      return InvalidArgumentError("photo " + name + " is " + std::to_string(w) +
-                                  "x" + std::to_string(h) + " but " +
-                                  paths[0].filename().string() + " is " +
-                                  std::to_string(images[0].size(2)) + "x" +
-                                  std::to_string(images[0].size(1)));
-    }
+    MG_RETURN_IF_ERROR(CheckPhotoShape(path, image, paths[0],
+                                       images.empty() ? 0 : images[0].size(1)));
     images.push_back(image);
   }
   return torch::stack(images);
@@ -398,12 +410,7 @@ StatusOr<Capture> LoadTextCapture(const fs::path& dir,
     return capture;
   }
   MG_ASSIGN_OR_RETURN(std::vector<fs::path> photos, ListPhotos(dir));
-  if (static_cast<int64_t>(photos.size()) != views) {
-    return InvalidArgumentError("capture folder " + dir.string() + ": " +
-                                std::to_string(photos.size()) +
-                                " photos (00.png...) but " + kCameraFile +
-                                " has " + std::to_string(views) + " rows");
-  }
+  MG_RETURN_IF_ERROR(CheckPhotoCount(dir, photos.size(), views));
   for (const auto& p : photos) capture.names.push_back(p.filename().string());
   MG_ASSIGN_OR_RETURN(capture.images, ReadPhotos(photos));
   return capture;
@@ -479,6 +486,38 @@ StatusOr<Lighting> LoadLighting(const std::string& dir,
       lighting.light_power,
       PowerTensor(power[0], std::string(kPowerFile) + " line 1"));
   return lighting;
+}
+
+StatusOr<std::optional<int>> PhotoViewIndex(const std::string& name) {
+  static const std::regex kPhoto(R"((\d+)\.(png|jpe?g|heic|heif))",
+                                 std::regex::icase);
+  std::smatch m;
+  if (!std::regex_match(name, m, kPhoto)) return std::optional<int>();
+  // from_chars, not stoi: "99999999999.png" is a bad name, not an
+  // exception in a worker.
+  int index = 0;
+  const std::string digits = m[1].str();
+  if (std::from_chars(digits.data(), digits.data() + digits.size(), index).ec !=
+      std::errc()) {
+    return InvalidArgumentError("photo " + name +
+                                " has a view number out of range");
+  }
+  return std::optional<int>(index);
+}
+
+StatusOr<CaptureFacts> CheckCaptureFolder(const std::string& dir) {
+  MG_ASSIGN_OR_RETURN(Lighting lighting, LoadLighting(dir));
+  MG_ASSIGN_OR_RETURN(std::vector<fs::path> photos, ListPhotos(dir));
+  MG_RETURN_IF_ERROR(CheckPhotoCount(dir, photos.size(), lighting.num_views()));
+  CaptureFacts facts;
+  facts.views = lighting.num_views();
+  for (const fs::path& path : photos) {  // one decoded photo at a time
+    MG_ASSIGN_OR_RETURN(torch::Tensor image, ReadImageRgb(path.string()));
+    MG_RETURN_IF_ERROR(
+        CheckPhotoShape(path, image, photos[0], facts.resolution));
+    facts.resolution = image.size(1);
+  }
+  return facts;
 }
 
 StatusOr<Capture> LoadCapture(const std::string& path,

@@ -1,8 +1,10 @@
 // Capture folders: the text-file format of shared/captures (NN.png,
 // camera_pos.txt, light_pos.txt, image_size.txt, light_power.txt) and the
-// public capture JSON (§6.3 of the checkpoint fact sheet).
+// public capture JSON (docs/model-format.md §6.3).
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "core/engine/capture.h"
@@ -22,6 +24,21 @@ StatusOr<Capture> LoadCapture(const std::string& path,
 // Calibration files only; expected_views < 0 accepts any count.
 StatusOr<Lighting> LoadLighting(const std::string& dir,
                                 int64_t expected_views = -1);
+
+// The view number of a text-format photo name ("07.png" -> 7; .png, .jpg,
+// .jpeg, and .heic/.heif, which the decoder refuses with a message); empty
+// when `name` is no photo name; INVALID_ARGUMENT when the number overflows.
+StatusOr<std::optional<int>> PhotoViewIndex(const std::string& name);
+
+struct CaptureFacts {
+  int64_t views = 0;
+  int64_t resolution = 0;  // the photos' side in pixels
+};
+
+// Every check LoadCapture makes of a text-format folder (calibration,
+// photo names and count, each photo decoded, square, one size), holding one
+// decoded photo in memory at a time: what a server checks before accepting.
+StatusOr<CaptureFacts> CheckCaptureFolder(const std::string& dir);
 
 // Writes the text-file format (8-bit PNG photos unless png16).
 Status WriteCapture(const Capture& capture, const std::string& dir,

@@ -1,9 +1,23 @@
 #include "server/api/auth.h"
 
+#include <openssl/crypto.h>
+#include <openssl/sha.h>
+
 #include <fstream>
 #include <sstream>
 
 namespace mg::server {
+
+namespace {
+
+std::string Digest(const std::string& token) {
+  unsigned char out[SHA256_DIGEST_LENGTH];
+  SHA256(reinterpret_cast<const unsigned char*>(token.data()), token.size(),
+         out);
+  return std::string(reinterpret_cast<const char*>(out), sizeof(out));
+}
+
+}  // namespace
 
 StatusOr<TokenAuth> TokenAuth::FromFile(const std::string& path) {
   std::ifstream in(path);
@@ -21,12 +35,16 @@ StatusOr<TokenAuth> TokenAuth::FromFile(const std::string& path) {
       return InvalidArgumentError(path + ":" + std::to_string(lineno) +
                                   ": expected `TOKEN TENANT`");
     }
-    if (!auth.tenants_.emplace(token, tenant).second) {
-      return InvalidArgumentError(path + ":" + std::to_string(lineno) +
-                                  ": token listed twice");
+    const std::string digest = Digest(token);
+    for (const Token& t : auth.tokens_) {
+      if (t.digest == digest) {
+        return InvalidArgumentError(path + ":" + std::to_string(lineno) +
+                                    ": token listed twice");
+      }
     }
+    auth.tokens_.push_back({digest, tenant});
   }
-  if (auth.tenants_.empty()) {
+  if (auth.tokens_.empty()) {
     return InvalidArgumentError("tokens file " + path + " has no tokens");
   }
   return auth;
@@ -47,11 +65,24 @@ StatusOr<std::string> TokenAuth::Authenticate(
     return Status(StatusCode::kUnauthenticated,
                   "authorization metadata must be `Bearer TOKEN`");
   }
-  auto it = tenants_.find(value.substr(prefix.size()));
-  if (it == tenants_.end()) {
+  std::string tenant = TenantOf(value.substr(prefix.size()));
+  if (tenant.empty()) {
     return Status(StatusCode::kUnauthenticated, "unknown token");
   }
-  return it->second;
+  return tenant;
+}
+
+std::string TokenAuth::TenantOf(const std::string& token) const {
+  const std::string digest = Digest(token);
+  const Token* match = nullptr;
+  for (const Token& t : tokens_) {
+    // Digests, not tokens: equal lengths, and no prefix of a real token
+    // compares longer than any other.
+    if (CRYPTO_memcmp(t.digest.data(), digest.data(), digest.size()) == 0) {
+      match = &t;
+    }
+  }
+  return match ? match->tenant : std::string();
 }
 
 }  // namespace mg::server

@@ -3,16 +3,25 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
+#include "core/engine/catch_all.h"
 #include "core/io/capture_io.h"
 #include "core/io/image_io.h"
+#include "core/io/registration/photo_io.h"
 #include "server/api/grpc_status.h"
+#include "server/api/request_hash.h"
+#include "server/api/server_info.h"
+#include "server/api/store_watch.h"
+#include "server/app/logging.h"
 #include "server/jobs/cache_key.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
+#include "server/metrics/upload_in_flight.h"
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
@@ -26,6 +35,27 @@ namespace {
 
 constexpr size_t kDownloadChunk = 1 << 20;
 constexpr int kDefaultPageSize = 50, kMaxPageSize = 500;
+
+// The stored outcome as the whole story, numbered after what the watcher
+// has seen so that a resuming watcher still gets it.
+void WriteStoredOutcome(const JobRecord& record, int64_t after_seq,
+                        grpc::ServerWriter<pb::JobEvent>* writer) {
+  pb::JobEvent e;
+  e.set_seq(after_seq + 1);
+  e.set_job_id(record.job.id());
+  e.set_unix_ms(record.job.finished_unix_ms());
+  e.set_kind(pb::STATE);
+  e.set_state(record.job.state());
+  e.set_message(record.job.error());
+  if (record.job.state() == pb::SUCCEEDED) {
+    pb::JobEvent summary = e;
+    summary.set_kind(pb::SUMMARY);
+    summary.set_summary_json(record.job.summary_json());
+    writer->Write(summary);
+    e.set_seq(after_seq + 2);
+  }
+  writer->Write(e);
+}
 
 }  // namespace
 
@@ -42,16 +72,31 @@ std::string NewJobId() {
 template <typename Body>
 grpc::Status MaterialGanService::Handle(const char* method,
                                         grpc::ServerContext* ctx, Body&& body) {
+  const auto start = std::chrono::steady_clock::now();
+  LogFields fields;
+  fields.rpc = method;
+  std::optional<ScopedLogFields> log_scope(std::in_place, fields);
   Status s;
   StatusOr<std::string> tenant = d_.auth->Authenticate(*ctx);
   if (!tenant.ok()) {
     s = tenant.status();
   } else {
-    s = body(*tenant);
+    fields.tenant = *tenant;
+    log_scope.reset();
+    log_scope.emplace(fields);
+    // The handler's wall: what the body throws becomes INTERNAL (or
+    // RESOURCE_EXHAUSTED) with its message, never a dead process.
+    s = CatchAll(method, [&]() -> Status { return body(*tenant); });
   }
-  d_.metrics->grpc_requests(method, StatusCodeName(s.code())).Increment();
+  const std::string code = StatusCodeName(s.code());
+  d_.metrics->ObserveRpc(
+      method, code,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count());
   if (!s.ok() && s.code() != StatusCode::kCancelled) {
-    spdlog::info("{} -> {}", method, s.ToString());
+    fields.code = code;
+    ScopedLogFields code_scope(fields);
+    spdlog::info("{}", s.message());
   }
   return ToGrpc(s);
 }
@@ -60,10 +105,9 @@ StatusOr<JobRecord> MaterialGanService::OwnedJob(const std::string& tenant,
                                                  const std::string& id) {
   if (id.empty()) return InvalidArgumentError("job id is empty");
   MG_ASSIGN_OR_RETURN(JobRecord r, d_.store->Get(id));
-  if (r.tenant != tenant) {
-    return Status(StatusCode::kPermissionDenied,
-                  "job " + id + " belongs to another tenant");
-  }
+  // The same answer as for an id that does not exist: other tenants' job
+  // ids are not revealed.
+  if (r.tenant != tenant) return NotFoundError("job " + id + " not found");
   return r;
 }
 
@@ -75,31 +119,16 @@ grpc::Status MaterialGanService::SubmitJob(
   });
 }
 
-Status MaterialGanService::ValidateRegisteredCapture(const std::string& dir,
-                                                     int num_images) {
-  MG_RETURN_IF_ERROR(LoadLighting(dir, num_images).status());
-  // One photo at a time: a full decode proves the file is intact while
-  // holding at most one image in memory.
-  std::vector<std::string> images;
+Status MaterialGanService::CheckUploadedFiles(const pb::SubmitHeader& header,
+                                              const std::string& dir) {
+  if (!header.has_raw_photos()) {
+    // The checks LoadCapture makes when the job runs.
+    return CheckCaptureFolder(dir).status();
+  }
+  // Registration reads every photo with ReadPhoto: one at a time here.
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (HasImageExtension(entry.path().filename().string())) {
-      images.push_back(entry.path().string());
-    }
-  }
-  std::sort(images.begin(), images.end());
-  for (const std::string& path : images) {
-    MG_ASSIGN_OR_RETURN(ImageDims dims, ReadImageDims(path));
-    if (dims.width != dims.height) {
-      return InvalidArgumentError(
-          "image " + fs::path(path).filename().string() + " is " +
-          std::to_string(dims.width) + "x" + std::to_string(dims.height) +
-          ": registered captures are square crops");
-    }
-    Status decoded = ReadImageRgb(path).status();
-    if (!decoded.ok()) {
-      return InvalidArgumentError("image " +
-                                  fs::path(path).filename().string() +
-                                  " cannot be decoded: " + decoded.message());
+      MG_RETURN_IF_ERROR(ReadPhoto(entry.path().string()).status());
     }
   }
   return OkStatus();
@@ -108,11 +137,16 @@ Status MaterialGanService::ValidateRegisteredCapture(const std::string& dir,
 Status MaterialGanService::Submit(
     grpc::ServerContext* ctx, grpc::ServerReader<pb::SubmitJobRequest>* reader,
     const std::string& tenant, pb::Job* reply) {
+  // The idle clock runs from the first byte on, the header's wait too.
+  std::unique_ptr<UploadGate::Stream> stream =
+      uploads_.Watch([ctx] { ctx->TryCancel(); });
   pb::SubmitJobRequest request;
   if (!reader->Read(&request) || !request.has_header()) {
+    if (stream->timed_out()) return UploadIdleError();
     return InvalidArgumentError(
         "the first SubmitJob message must be the header");
   }
+  stream->Touch();
   const pb::SubmitHeader header = request.header();
   MG_RETURN_IF_ERROR(ValidateJobOptions(header.options()));
   if (NeedsModel(header.options()) && d_.model_fingerprint.empty()) {
@@ -120,24 +154,49 @@ Status MaterialGanService::Submit(
         "method materialgan needs a model and this server has none (start "
         "mgserver with --model); or submit with method perpixel");
   }
-  if (!header.idempotency_key().empty()) {
-    MG_ASSIGN_OR_RETURN(auto existing, d_.store->FindByIdempotencyKey(
-                                           tenant, header.idempotency_key()));
-    if (existing) {
-      *reply = existing->job;
-      d_.scheduler->Decorate(reply);
-      return OkStatus();
-    }
-  }
-
   const std::string id = NewJobId();
-  const std::string staging = StagingDirFor(d_.config->data_dir, id);
-  UploadLimits limits{d_.config->max_images, d_.config->max_upload_bytes,
-                      d_.config->max_pixels};
-  UploadReceiver upload(header, staging, limits);
+  const std::string staging =
+      StagingDirFor(d_.config->data_dir, id,
+                    d_.config->shared_store() ? d_.config->replica : "");
+  UploadReceiver upload(header, staging, upload_limits());
   MG_RETURN_IF_ERROR(upload.CheckHeader());
+  if (header.has_raw_photos()) {
+    std::vector<std::string> photos;
+    for (const pb::FileInfo& f : header.files()) photos.push_back(f.name());
+    Status s = ValidateRegistrationOptions(
+        photos, RegistrationOptionsFor(header.raw_photos()));
+    if (!s.ok()) return InvalidArgumentError("raw_photos: " + s.message());
+  }
+  // Photos sent bound the views either way (registration may drop some;
+  // the job checks again with the registered count).
   MG_RETURN_IF_ERROR(
-      d_.scheduler->CheckCapacity(tenant, upload.declared_bytes()));
+      ValidateJobForCapture(header.options(), upload.num_images()));
+  // Caps, and the memory without the photos (their size is not known yet),
+  // before any byte is uploaded; the whole estimate once they are here.
+  MG_RETURN_IF_ERROR(
+      d_.scheduler->AdmitCost(header.options(), {upload.num_images(), 0}));
+
+  // The key's job, if one holds it: a resubmission must be the same request.
+  const std::string header_hash = HeaderHash(header);
+  std::optional<JobRecord> holder;
+  auto find_holder = [&]() -> Status {
+    if (header.idempotency_key().empty()) return OkStatus();
+    MG_ASSIGN_OR_RETURN(holder, d_.store->FindByIdempotencyKey(
+                                    tenant, header.idempotency_key()));
+    if (holder && !SameHeader(holder->request_hash, header_hash)) {
+      return KeyTakenError(*holder);
+    }
+    return OkStatus();
+  };
+  MG_RETURN_IF_ERROR(find_holder());
+  if (!holder) {
+    Status room = d_.scheduler->CheckCapacity(tenant, upload.declared_bytes());
+    // A racing request with the key may have committed meanwhile.
+    if (!room.ok()) MG_RETURN_IF_ERROR(find_holder());
+    if (!room.ok() && !holder) return room;
+  }
+  MG_RETURN_IF_ERROR(
+      uploads_.Reserve(stream.get(), tenant, upload.declared_bytes()));
 
   // From here on the staging folder is removed on every error path.
   struct Cleanup {
@@ -147,23 +206,39 @@ Status MaterialGanService::Submit(
     }
   } cleanup{staging};
   MG_RETURN_IF_ERROR(upload.Open());
+  UploadInFlight in_flight(d_.metrics);
   while (reader->Read(&request)) {
     if (!request.has_chunk()) {
       return InvalidArgumentError("only one header per SubmitJob stream");
     }
-    d_.metrics->upload_bytes().Increment(
-        static_cast<double>(request.chunk().data().size()));
+    stream->Touch();
+    const double bytes = static_cast<double>(request.chunk().data().size());
+    d_.metrics->upload_bytes().Increment(bytes);
     MG_RETURN_IF_ERROR(upload.Write(request.chunk()));
+    in_flight.Staged(bytes);
   }
+  stream->Received();
+  if (stream->timed_out()) return UploadIdleError();
   if (ctx->IsCancelled()) return CancelledError("upload cancelled by client");
   MG_RETURN_IF_ERROR(upload.Finish());
-  if (!header.has_raw_photos()) {
-    MG_RETURN_IF_ERROR(ValidateRegisteredCapture(staging, upload.num_images()));
-  }
+  const std::string request_hash =
+      RequestHash(header_hash, upload.ContentHash());
+  // The same request again (a retry): its first job answers.
+  auto answer_holder = [&](const JobRecord& h) -> Status {
+    if (!h.request_hash.empty() && h.request_hash != request_hash) {
+      return KeyTakenError(h);
+    }
+    *reply = h.job;
+    d_.scheduler->Decorate(reply);
+    return OkStatus();
+  };
+  if (holder) return answer_holder(*holder);
+  MG_RETURN_IF_ERROR(CheckUploadedFiles(header, staging));
 
   JobRecord r;
   r.tenant = tenant;
   r.idempotency_key = header.idempotency_key();
+  r.request_hash = request_hash;
   r.raw_photos = header.raw_photos();
   pb::Job& job = r.job;
   job.set_id(id);
@@ -174,6 +249,8 @@ Status MaterialGanService::Submit(
   job.set_input_bytes(upload.received_bytes());
   job.set_created_unix_ms(NowUnixMs());
   job.set_raw_photos(header.has_raw_photos());
+  MG_RETURN_IF_ERROR(
+      d_.scheduler->AdmitCost(job.options(), CaptureShapeOf(job, staging)));
   r.cache_key = CacheKey(r, upload.ContentHash(), d_.model_fingerprint);
 
   const JobPaths paths = PathsFor(d_.config->data_dir, id);
@@ -192,16 +269,23 @@ Status MaterialGanService::Submit(
       job.set_summary_json(cached->job.summary_json());
       job.set_started_unix_ms(job.created_unix_ms());
       job.set_finished_unix_ms(job.created_unix_ms());
-      spdlog::info("job {}: answered from the cache of job {}", id,
-                   cached->job.id());
+      LogJob(spdlog::level::info, id, "answered from the cache of job {}",
+             cached->job.id());
     }
   }
   r.stored_bytes = TreeBytes(paths.dir);
-  MG_RETURN_IF_ERROR(d_.scheduler->Accept(&r));
+  // The folder and its files are on disk before the record points at them.
+  MG_RETURN_IF_ERROR(SyncTree(paths.dir));
+  MG_RETURN_IF_ERROR(SyncPath(d_.config->data_dir + "/jobs"));
+  MG_ASSIGN_OR_RETURN(bool committed, d_.scheduler->Accept(&r));
+  if (!committed) return answer_holder(r);  // cleanup removes this upload
   cleanup.dir.clear();
-  spdlog::info("job {}: accepted for tenant {} ({} images, {} bytes, {})", id,
-               tenant, upload.num_images(), upload.received_bytes(),
-               MethodName(job.options().method()));
+  LogFields accepted;
+  accepted.job_id = id;
+  accepted.method = MethodName(job.options().method());
+  ScopedLogFields accepted_scope(accepted);
+  spdlog::info("accepted ({} images, {} bytes)", upload.num_images(),
+               upload.received_bytes());
   *reply = job;
   d_.scheduler->Decorate(reply);
   return OkStatus();
@@ -212,38 +296,39 @@ grpc::Status MaterialGanService::WatchJob(
     grpc::ServerWriter<pb::JobEvent>* writer) {
   return Handle("WatchJob", ctx, [&](const std::string& tenant) -> Status {
     MG_ASSIGN_OR_RETURN(JobRecord r, OwnedJob(tenant, request->id()));
-    return Watch(ctx, r, writer);
+    return Watch(ctx, r, request->after_seq(), writer);
   });
 }
 
 Status MaterialGanService::Watch(grpc::ServerContext* ctx,
-                                 const JobRecord& record,
+                                 const JobRecord& record, int64_t after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer) {
+  if (after_seq < 0) return InvalidArgumentError("after_seq must be >= 0");
+  if (ClusterStore* cluster = d_.store->cluster()) {
+    JobRecord latest;
+    MG_ASSIGN_OR_RETURN(
+        bool ended, StreamStoreEvents(cluster, d_.store, ctx, record.job.id(),
+                                      &after_seq, writer, &latest));
+    if (!ended) WriteStoredOutcome(latest, after_seq, writer);
+    return OkStatus();
+  }
   std::shared_ptr<Subscription> sub = d_.hub->Subscribe(record.job.id());
   if (!sub) {
-    // No history in memory (finished before this server started): the
-    // stored outcome is the whole story.
-    pb::JobEvent e;
-    e.set_seq(1);
-    e.set_job_id(record.job.id());
-    e.set_unix_ms(record.job.finished_unix_ms());
-    e.set_kind(pb::STATE);
-    e.set_state(record.job.state());
-    e.set_message(record.job.error());
-    if (record.job.state() == pb::SUCCEEDED) {
-      pb::JobEvent summary = e;
-      summary.set_kind(pb::SUMMARY);
-      summary.set_summary_json(record.job.summary_json());
-      writer->Write(summary);
-      e.set_seq(2);
-    }
-    writer->Write(e);
+    // No history in memory (finished before this server started).
+    WriteStoredOutcome(record, after_seq, writer);
     return OkStatus();
   }
   pb::JobEvent event;
   while (true) {
     switch (sub->Next(&event, std::chrono::milliseconds(250))) {
       case Subscription::Result::kEvent:
+        // Seen before reconnecting; the terminal state always goes out, so
+        // a watcher whose numbering came from a server process before a
+        // restart (the hub numbers afresh) still learns how the job ended.
+        if (event.seq() <= after_seq &&
+            !(event.kind() == pb::STATE && IsTerminal(event.state()))) {
+          break;
+        }
         if (!writer->Write(event)) {
           return CancelledError("watcher went away");
         }
@@ -253,8 +338,8 @@ Status MaterialGanService::Watch(grpc::ServerContext* ctx,
         break;
       case Subscription::Result::kEnd:
         if (sub->dropped() > 0) {
-          spdlog::info("job {}: a slow watcher skipped {} progress events",
-                       record.job.id(), sub->dropped());
+          LogJob(spdlog::level::info, record.job.id(),
+                 "a slow watcher skipped {} progress events", sub->dropped());
         }
         return OkStatus();
     }
@@ -285,6 +370,12 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
     if (request->state_filter() != pb::JOB_STATE_UNSPECIFIED) {
       q.states = {request->state_filter()};
     }
+    if (!pb::JobView_IsValid(request->view())) {
+      return InvalidArgumentError("view: unknown value " +
+                                  std::to_string(request->view()));
+    }
+    q.label = request->label_filter();
+    q.updated_after_ms = request->updated_after_unix_ms();
     if (!request->page_token().empty()) {
       try {
         q.before_seq = std::stoll(request->page_token());
@@ -297,6 +388,7 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
     for (int i = 0; i < static_cast<int>(rows.size()) && i < size; ++i) {
       pb::Job* job = reply->add_jobs();
       *job = rows[i].job;
+      if (request->view() == pb::JOB_VIEW_BASIC) job->clear_summary_json();
       d_.scheduler->Decorate(job);
     }
     if (static_cast<int>(rows.size()) > size) {
@@ -397,9 +489,49 @@ grpc::Status MaterialGanService::DeleteTenantData(
           MG_RETURN_IF_ERROR(d_.scheduler->Delete(r.job.id()));
         }
         reply->set_jobs_deleted(static_cast<int>(rows.size()));
-        spdlog::info("tenant {}: deleted {} job(s)", tenant, rows.size());
+        spdlog::info("deleted {} job(s) of the tenant", rows.size());
         return OkStatus();
       });
+}
+
+grpc::Status MaterialGanService::GetServerInfo(
+    grpc::ServerContext* ctx, const pb::GetServerInfoRequest*,
+    pb::ServerInfo* reply) {
+  return Handle("GetServerInfo", ctx, [&](const std::string&) -> Status {
+    *reply = MakeServerInfo(*d_.config, upload_limits(), d_.model_files,
+                            d_.model_fingerprint);
+    return OkStatus();
+  });
+}
+
+UploadLimits MaterialGanService::upload_limits() const {
+  return UploadLimits{d_.config->max_images, d_.config->max_upload_bytes,
+                      d_.config->max_pixels, d_.config->max_label_bytes,
+                      d_.config->max_idempotency_key_bytes};
+}
+
+UploadGate::Limits MaterialGanService::UploadGateLimits(const ServerConfig& c) {
+  UploadGate::Limits limits;
+  limits.max_uploads = c.max_uploads;
+  limits.tenant_max_uploads = c.tenant_max_uploads;
+  limits.max_staging_bytes = c.max_staging_bytes;
+  limits.idle_timeout_s = c.upload_idle_timeout_s;
+  return limits;
+}
+
+Status MaterialGanService::UploadIdleError() const {
+  return Status(StatusCode::kDeadlineExceeded,
+                "the upload sent nothing for " +
+                    std::to_string(d_.config->upload_idle_timeout_s) +
+                    " s (--upload-idle-timeout) and was dropped");
+}
+
+Status MaterialGanService::KeyTakenError(const JobRecord& holder) {
+  return Status(StatusCode::kAlreadyExists,
+                "idempotency_key '" + holder.idempotency_key +
+                    "' already names job " + holder.job.id() +
+                    ", submitted with other options, files or label; use a "
+                    "new key for a new request");
 }
 
 }  // namespace mg::server

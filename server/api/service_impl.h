@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "materialgan/v1/materialgan.grpc.pb.h"
 #include "server/api/auth.h"
@@ -11,6 +12,8 @@
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
 #include "server/store/job_store.h"
+#include "server/upload/upload_gate.h"
+#include "server/upload/upload_receiver.h"
 
 namespace mg::server {
 
@@ -24,11 +27,13 @@ struct ServiceDeps {
   // The loaded model's files, one "role sha256" line each (generator
   // first); empty when the server has no model (per-pixel only).
   std::string model_fingerprint;
+  std::vector<pb::ModelFile> model_files;  // for GetServerInfo
 };
 
 class MaterialGanService final : public pb::MaterialGan::Service {
  public:
-  explicit MaterialGanService(const ServiceDeps& deps) : d_(deps) {}
+  explicit MaterialGanService(const ServiceDeps& deps)
+      : d_(deps), uploads_(UploadGateLimits(*deps.config)) {}
 
   grpc::Status SubmitJob(grpc::ServerContext* ctx,
                          grpc::ServerReader<pb::SubmitJobRequest>* reader,
@@ -54,6 +59,9 @@ class MaterialGanService final : public pb::MaterialGan::Service {
   grpc::Status DeleteTenantData(grpc::ServerContext* ctx,
                                 const pb::DeleteTenantDataRequest* request,
                                 pb::DeleteTenantDataResponse* reply) override;
+  grpc::Status GetServerInfo(grpc::ServerContext* ctx,
+                             const pb::GetServerInfoRequest* request,
+                             pb::ServerInfo* reply) override;
 
  private:
   // Authenticates, runs `body(tenant)` and counts the call by method and
@@ -66,13 +74,22 @@ class MaterialGanService final : public pb::MaterialGan::Service {
   Status Submit(grpc::ServerContext* ctx,
                 grpc::ServerReader<pb::SubmitJobRequest>* reader,
                 const std::string& tenant, pb::Job* reply);
-  Status ValidateRegisteredCapture(const std::string& dir, int num_images);
+  // The uploaded files as the job will read them (decoded one at a time).
+  Status CheckUploadedFiles(const pb::SubmitHeader& header,
+                            const std::string& dir);
+  Status UploadIdleError() const;
+  static Status KeyTakenError(const JobRecord& holder);
+  static UploadGate::Limits UploadGateLimits(const ServerConfig& config);
+  // Sends the events with seq > after_seq.
   Status Watch(grpc::ServerContext* ctx, const JobRecord& record,
-               grpc::ServerWriter<pb::JobEvent>* writer);
+               int64_t after_seq, grpc::ServerWriter<pb::JobEvent>* writer);
   Status Download(grpc::ServerContext* ctx, const JobRecord& record,
                   bool final_only, grpc::ServerWriter<pb::FileChunk>* writer);
 
+  UploadLimits upload_limits() const;
+
   ServiceDeps d_;
+  UploadGate uploads_;
 };
 
 std::string NewJobId();

@@ -9,21 +9,28 @@
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "core/engine/model.h"
 #include "core/engine/threads.h"
 #include "server/api/auth.h"
+#include "server/api/server_info.h"
 #include "server/api/service_impl.h"
+#include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
 #include "server/app/logging.h"
+#include "server/events/event_archive.h"
 #include "server/events/event_hub.h"
+#include "server/events/event_log.h"
 #include "server/jobs/eta.h"
 #include "server/jobs/job_runner.h"
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
-#include "server/store/sqlite_job_store.h"
+#include "server/store/cluster_store.h"
+#include "server/store/open_job_store.h"
+#include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
 #include "server/util/files.h"
 
@@ -32,7 +39,25 @@ namespace mg::server {
 namespace {
 
 constexpr int kMaxMessageBytes = 8 << 20;  // chunks are 1 MiB
+
+// Above the largest header the server accepts, so that an over-long field
+// is refused by the service, naming it, and not by gRPC.
+int MaxReceiveMessageBytes(const ServerConfig& c) {
+  constexpr int64_t kPerFile = kMaxFileNameBytes + 32;  // name, size, tags
+  constexpr int64_t kOptions = 64 << 10;
+  const int64_t header = (int64_t{c.max_images} + 4) * kPerFile +
+                         c.max_label_bytes + c.max_idempotency_key_bytes +
+                         kOptions;
+  return static_cast<int>(std::min<int64_t>(
+      std::max<int64_t>(kMaxMessageBytes, 2 * header), INT32_MAX));
+}
 constexpr char kServiceName[] = "materialgan.v1.MaterialGan";
+// Pings on idle connections keep a quiet WatchJob stream alive through load
+// balancers and NATs that drop connections idle for minutes; clients may
+// ping as often as every kMinClientPingMs (mgclient: client/connection.cc).
+constexpr int kKeepaliveTimeMs = 60'000;
+constexpr int kKeepaliveTimeoutMs = 20'000;
+constexpr int kMinClientPingMs = 10'000;
 
 StatusOr<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -79,7 +104,7 @@ class RetentionSweeper {
       q.finished_before_ms = NowUnixMs() - static_cast<int64_t>(hours_ * 3.6e6);
       if (auto expired = store_->List(q); expired.ok()) {
         for (const JobRecord& r : *expired) {
-          spdlog::info("job {}: past retention, deleting", r.job.id());
+          LogJob(spdlog::level::info, r.job.id(), "past retention, deleting");
           scheduler_->Delete(r.job.id());
         }
       }
@@ -120,8 +145,24 @@ void BlockShutdownSignals() {
 
 int RunServer(const ServerConfig& config) {
   SetupLogging(config.log_json);
-  for (const std::string& dir : {config.data_dir, config.data_dir + "/jobs",
-                                 config.data_dir + "/cache"}) {
+  if (Status s = MakeDirs(config.data_dir); !s.ok()) {
+    spdlog::critical("{}", s.message());
+    return 1;
+  }
+  // Before anything reads or changes the folder: a second server on it
+  // would requeue this one's running jobs and wipe its uploads. Replicas
+  // of a shared store coordinate through the store instead.
+  std::optional<DataDirLock> data_lock;
+  if (!config.shared_store()) {
+    auto locked = DataDirLock::Acquire(config.data_dir);
+    if (!locked.ok()) {
+      spdlog::critical("{}", locked.status().message());
+      return 1;
+    }
+    data_lock.emplace(std::move(locked).value());
+  }
+  for (const std::string& dir :
+       {config.data_dir + "/jobs", config.data_dir + "/cache"}) {
     if (Status s = MakeDirs(dir); !s.ok()) {
       spdlog::critical("{}", s.message());
       return 1;
@@ -138,6 +179,12 @@ int RunServer(const ServerConfig& config) {
     auth = std::move(loaded).value();
     spdlog::info("authentication on: {} token(s) from {}", auth.num_tokens(),
                  config.tokens_file);
+    if (config.tls_cert.empty() && !IsLoopbackAddress(config.listen)) {
+      spdlog::warn(
+          "tokens without TLS on {}: bearer tokens cross the network in "
+          "clear text (give --tls-cert and --tls-key)",
+          config.listen);
+    }
   } else if (!IsLoopbackAddress(config.listen)) {
     spdlog::warn(
         "no --tokens file: anyone who can reach {} can submit and read jobs "
@@ -171,17 +218,30 @@ int RunServer(const ServerConfig& config) {
   }
   SetEngineThreads(config.threads_per_worker);
 
-  auto opened = SqliteJobStore::Open(config.data_dir + "/jobs.db");
+  auto opened = OpenJobStore(config);
   if (!opened.ok()) {
     spdlog::critical("{}", opened.status().message());
     return 1;
   }
   std::unique_ptr<JobStore> store = std::move(opened).value();
-  ServiceMetrics metrics(config.version);
-  EventHub hub;
-  EtaEstimator eta;
-  JobRunner runner(config.data_dir, model.get());
   const std::string fingerprint = model ? ModelFingerprint(*model) : "";
+  ServiceMetrics metrics(config.version,
+                         model ? ModelHash(fingerprint) : "none");
+  // Finished jobs' events live on disk, not in memory (event_archive.h).
+  EventArchive archive(config.data_dir);
+  EventHub hub;
+  hub.SetArchive(&archive);
+  // Replicas serve each other's watchers from the store's event log.
+  std::unique_ptr<EventLog> event_log;
+  if (ClusterStore* cluster = store->cluster()) {
+    event_log = std::make_unique<EventLog>(cluster);
+    hub.SetSink(
+        [log = event_log.get()](const std::string& id, const pb::JobEvent& e) {
+          log->Append(id, e);
+        });
+  }
+  EtaEstimator eta;
+  JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds);
   Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,
                       fingerprint);
   if (Status s = scheduler.Recover(); !s.ok()) {
@@ -189,8 +249,17 @@ int RunServer(const ServerConfig& config) {
     return 1;
   }
 
-  ServiceDeps deps{&config,    store.get(), &hub,       &metrics,
-                   &scheduler, &auth,       fingerprint};
+  std::vector<pb::ModelFile> model_files;
+  if (model) {
+    for (const ManifestEntry& e : model->manifest) {
+      pb::ModelFile* file = &model_files.emplace_back();
+      file->set_name(std::filesystem::path(e.path).filename().string());
+      file->set_size(e.bytes);
+      file->set_sha256(e.sha256);
+    }
+  }
+  ServiceDeps deps{&config,    store.get(), &hub,        &metrics,
+                   &scheduler, &auth,       fingerprint, model_files};
   MaterialGanService service(deps);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -206,7 +275,14 @@ int RunServer(const ServerConfig& config) {
   // would then start and silently take a share of its connections (with
   // other data and settings). Refusing the port makes it fail instead.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.SetMaxReceiveMessageSize(kMaxMessageBytes);
+  builder.SetMaxReceiveMessageSize(MaxReceiveMessageBytes(config));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, kKeepaliveTimeMs);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS,
+                             kKeepaliveTimeoutMs);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(
+      GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, kMinClientPingMs);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
@@ -221,7 +297,7 @@ int RunServer(const ServerConfig& config) {
   std::unique_ptr<HttpEndpoints> http;
   if (config.metrics_listen != "off") {
     http = std::make_unique<HttpEndpoints>(
-        [&metrics] { return metrics.registry().Serialize(); }, &ready);
+        [&metrics] { return metrics.Exposition(); }, &ready);
     if (Status s = http->Start(config.metrics_listen); !s.ok()) {
       spdlog::critical("{}", s.message());
       return 1;
@@ -250,6 +326,9 @@ int RunServer(const ServerConfig& config) {
   scheduler.Shutdown();
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   if (http) http->Stop();
+  if (ClusterStore* cluster = store->cluster()) {
+    (void)cluster->RetireReplica();  // the name is free at once
+  }
   spdlog::info("stopped");
   return 0;
 }

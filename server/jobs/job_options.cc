@@ -1,11 +1,10 @@
 #include "server/jobs/job_options.h"
 
+#include <cmath>
+
 namespace mg::server {
 
 namespace {
-constexpr int kMaxIterations = 1'000'000;
-constexpr int kMaxResolution = 8192;
-
 bool PowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
 }  // namespace
 
@@ -30,23 +29,28 @@ Status ValidateJobOptions(const pb::JobOptions& o) {
   if (o.refine_iterations() < 0 || o.refine_iterations() > kMaxIterations) {
     return InvalidArgumentError("options.refine_iterations must be >= 0");
   }
-  if (!(o.time_budget_s() >= 0)) {
-    return InvalidArgumentError("options.time_budget_s must be >= 0");
+  if (!(o.time_budget_s() >= 0) || !std::isfinite(o.time_budget_s())) {
+    return InvalidArgumentError(
+        "options.time_budget_s must be a finite number >= 0");
   }
   if (o.working_resolution() != 0 &&
-      (!PowerOfTwo(o.working_resolution()) || o.working_resolution() < 8 ||
+      (!PowerOfTwo(o.working_resolution()) || o.working_resolution() < kMinResolution ||
        o.working_resolution() > kMaxResolution)) {
     return InvalidArgumentError(
         "options.working_resolution must be a power of two in [8, 8192], "
         "got " +
         std::to_string(o.working_resolution()));
   }
+  // [0] alone asks for no refinement; empty = up to the photos' size.
+  const bool no_refinement =
+      o.refine_resolutions_size() == 1 && o.refine_resolutions(0) == 0;
   int previous = 0;
   for (int r : o.refine_resolutions()) {
+    if (no_refinement) break;
     if (!PowerOfTwo(r) || r <= previous || r > kMaxResolution) {
       return InvalidArgumentError(
           "options.refine_resolutions must be ascending powers of two up to "
-          "8192, got " +
+          "8192 (or [0] for none), got " +
           std::to_string(r));
     }
     previous = r;
@@ -54,7 +58,28 @@ Status ValidateJobOptions(const pb::JobOptions& o) {
   if (o.holdout() < 0) {
     return InvalidArgumentError("options.holdout must be >= 0");
   }
+  if (o.turntable_frames() < 0 || o.turntable_frames() > kMaxTurntableFrames) {
+    return InvalidArgumentError("options.turntable_frames must be in [0, " +
+                                std::to_string(kMaxTurntableFrames) + "]");
+  }
   return OkStatus();
+}
+
+Status ValidateJobForCapture(const pb::JobOptions& o, int64_t views) {
+  if (o.holdout() >= views) {
+    return InvalidArgumentError("options.holdout " +
+                                std::to_string(o.holdout()) +
+                                " must leave at least one of the " +
+                                std::to_string(views) + " photos to fit");
+  }
+  return OkStatus();
+}
+
+RegistrationOptions RegistrationOptionsFor(const pb::RawPhotos& raw) {
+  RegistrationOptions r;
+  r.size_cm = raw.frame_size_cm();
+  r.depth_cm = raw.frame_depth_cm();
+  return r;
 }
 
 pb::JobOptions NormalizeJobOptions(pb::JobOptions o) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/engine/optim/reconstruct.h"
+#include "core/io/registration/register.h"
 #include "core/engine/status.h"
 #include "materialgan/v1/materialgan.pb.h"
 
@@ -12,7 +13,20 @@ namespace mg::server {
 
 namespace pb = ::materialgan::v1;
 
+// The bounds ValidateJobOptions enforces (GetServerInfo reports them).
+inline constexpr int kMaxIterations = 1'000'000;
+inline constexpr int kMinResolution = 8;  // resolutions: powers of two
+inline constexpr int kMaxResolution = 8192;
+inline constexpr int kMaxTurntableFrames = 3600;
+
 Status ValidateJobOptions(const pb::JobOptions& options);
+// The checks that need the capture: the submit path runs them on the upload
+// (views = photos sent) and JobRunner again on the capture it optimises
+// (views = photos registered), so both refuse the same jobs.
+Status ValidateJobForCapture(const pb::JobOptions& options, int64_t views);
+// What registration runs with for these raw photos (submit checks it with
+// ValidateRegistrationOptions; JobRunner registers with it).
+RegistrationOptions RegistrationOptionsFor(const pb::RawPhotos& raw);
 // Fills the unspecified enums with the server defaults.
 pb::JobOptions NormalizeJobOptions(pb::JobOptions options);
 ReconstructOptions ToReconstructOptions(const pb::JobOptions& options);

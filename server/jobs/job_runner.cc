@@ -1,16 +1,25 @@
 #include "server/jobs/job_runner.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <new>
+#include <stdexcept>
 
+#include "core/engine/catch_all.h"
 #include "core/engine/optim/reconstruct.h"
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
+#include "core/io/relit_preview.h"
 #include "core/io/result_writer.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
+#include "server/jobs/progress_mark.h"
+#include "server/jobs/result_summary.h"
 #include "server/upload/image_header.h"
 #include "server/util/files.h"
 
@@ -20,11 +29,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Engine resume checkpoints this often, so that a restarted run gets past
+// the furthest progress mark (progress_mark.h) soon.
+constexpr int kEngineCheckpointSteps = 10;
+
+// Test hook (tests/service/run_hardening_test.cc): MG_FAULT_INJECTION=throw
+// or bad_alloc makes every job throw after decoding, into the same wall a
+// c10::Error, cv::Exception or std::bad_alloc from the pipeline meets.
+void InjectFaultForTests() {
+  const char* fault = std::getenv("MG_FAULT_INJECTION");
+  if (fault == nullptr) return;
+  if (std::string(fault) == "bad_alloc") throw std::bad_alloc();
+  if (std::string(fault) == "throw") {
+    throw std::out_of_range("stoi (injected fault)");
+  }
+}
+
 // Announces a server-side stage (decode, register, write) as a progress
 // event without iterations.
 void Announce(ProgressSink* progress, const std::string& stage,
               const std::string& message = "") {
   ProgressEvent e;
+  e.kind = ProgressKind::kStage;
   e.stage = stage;
   e.message = message;
   progress->OnProgress(e);
@@ -48,7 +74,18 @@ std::vector<std::string> SortedImages(const std::string& dir) {
 StatusOr<JobRunResult> JobRunner::Run(const JobRecord& record,
                                       ProgressSink* progress,
                                       CancelToken* cancel) const {
+  return CatchAll("job " + record.job.id(),
+                  [&] { return RunUnguarded(record, progress, cancel); });
+}
+
+StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
+                                               ProgressSink* next,
+                                               CancelToken* cancel) const {
   const JobPaths paths = PathsFor(data_dir_, record.job.id());
+  ProgressCheckpoint checkpoint(paths.progress,
+                                ReadProgressMark(paths.progress),
+                                checkpoint_seconds_, next);
+  ProgressSink* progress = &checkpoint;
   const pb::JobOptions options = NormalizeJobOptions(record.job.options());
   if (NeedsModel(options) && model_ == nullptr) {
     return FailedPreconditionError(
@@ -57,23 +94,30 @@ StatusOr<JobRunResult> JobRunner::Run(const JobRecord& record,
 
   Capture capture;
   std::string registration_report;
+  std::vector<std::string> warnings;
   if (record.job.raw_photos()) {
     Announce(progress, "register");
-    RegistrationOptions reg;
-    reg.size_cm = record.raw_photos.frame_size_cm();
-    reg.depth_cm = record.raw_photos.frame_depth_cm();
-    MG_ASSIGN_OR_RETURN(RegistrationResult registered,
-                        RegisterPhotos(SortedImages(paths.input), reg));
+    MG_ASSIGN_OR_RETURN(
+        RegistrationResult registered,
+        RegisterPhotos(SortedImages(paths.input),
+                       RegistrationOptionsFor(record.raw_photos)));
     capture = std::move(registered.capture);
     registration_report = std::move(registered.report_json);
+    warnings = DroppedPhotoWarnings(registered.reports);
   } else {
     Announce(progress, "decode");
     MG_ASSIGN_OR_RETURN(capture, LoadCapture(paths.input));
   }
+  if (Status s = checkpoint.Commit(); !s.ok()) {
+    spdlog::warn("job {}: {}", record.job.id(), s.ToString());
+  }
+  InjectFaultForTests();
+  MG_RETURN_IF_ERROR(ValidateJobForCapture(options, capture.num_views()));
   if (cancel->cancelled()) return CancelledError("cancelled before optimising");
 
   ReconstructOptions engine = ToReconstructOptions(options);
   engine.checkpoint_path = paths.checkpoint;
+  engine.checkpoint_every = kEngineCheckpointSteps;
   engine.cache_dir = data_dir_ + "/cache";
   MG_RETURN_IF_ERROR(MakeDirs(engine.cache_dir));
   MG_ASSIGN_OR_RETURN(
@@ -86,14 +130,21 @@ StatusOr<JobRunResult> JobRunner::Run(const JobRecord& record,
   const std::string partial = paths.output + ".partial";
   RemoveTree(partial);
   MG_RETURN_IF_ERROR(WriteReconstruction(result, partial));
+  // preview.png (and turntable.mp4 when asked): docs/maps.md.
+  MG_RETURN_IF_ERROR(
+      WriteRelitPreview(result.maps, partial, options.turntable_frames()));
   if (!registration_report.empty()) {
     std::ofstream(partial + "/registration.json") << registration_report;
   }
+  // On disk before the rename, and the rename before SUCCEEDED commits.
+  MG_RETURN_IF_ERROR(SyncTree(partial));
   RemoveTree(paths.output);
   MG_RETURN_IF_ERROR(DurableRename(partial, paths.output));
   std::error_code ec;
   fs::remove(paths.checkpoint, ec);  // the results supersede it
-  return JobRunResult{result.summary_json, result.nonfinite_events};
+  return JobRunResult{
+      AnnotateSummary(result.summary_json, paths.output, warnings),
+      result.nonfinite_events};
 }
 
 }  // namespace mg::server

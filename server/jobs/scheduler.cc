@@ -6,10 +6,16 @@
 #include <chrono>
 #include <filesystem>
 
+#include "core/engine/catch_all.h"
+#include "server/app/logging.h"
+#include "server/jobs/admission.h"
 #include "server/jobs/cache_key.h"
+#include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
 #include "server/jobs/job_progress.h"
+#include "server/jobs/progress_mark.h"
+#include "server/jobs/quarantine.h"
 #include "server/util/clock.h"
 #include "server/util/files.h"
 
@@ -26,11 +32,29 @@ Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
       metrics_(metrics),
       eta_(eta),
       runner_(runner),
-      model_fingerprint_(std::move(model_fingerprint)) {}
+      model_fingerprint_(std::move(model_fingerprint)),
+      cluster_(store->cluster()) {
+  if (cluster_) {
+    leases_ = std::make_unique<LeaseKeeper>(
+        cluster_, config_.lease_seconds, config_.max_crashes,
+        [this](const JobRecord& r) {
+          PublishState(r,
+                       r.job.state() == pb::QUEUED
+                           ? "queued again: its replica stopped renewing "
+                             "the lease; the run resumes from its checkpoint"
+                           : r.job.error(),
+                       0);
+        });
+  }
+}
 
-Scheduler::~Scheduler() { Shutdown(); }
+Scheduler::~Scheduler() {
+  Shutdown();
+  leases_.reset();  // its thread calls back into members destroyed before it
+}
 
 Status Scheduler::Recover() {
+  if (cluster_) return RecoverShared();
   RemoveTree(config_.data_dir + "/staging");
   JobQuery pending_query;
   pending_query.states = {pb::QUEUED, pb::RUNNING};
@@ -40,13 +64,23 @@ Status Scheduler::Recover() {
   std::lock_guard<std::mutex> lock(mu_);
   for (JobRecord& r : pending) {
     std::string note = "queued (recovered after restart)";
+    if (r.job.state() == pb::RUNNING &&
+        QuarantineIfCrashLoop(&r,
+                              PathsFor(config_.data_dir, r.job.id()).progress,
+                              config_.max_crashes, NowUnixMs())) {
+      MG_RETURN_IF_ERROR(store_->Update(r));
+      metrics_->jobs_finished("failed").Increment();
+      PublishState(r, r.job.error(), 0);
+      LogJob(spdlog::level::warn, r.job.id(), "{}", r.job.error());
+      continue;
+    }
     if (r.job.state() == pb::RUNNING) {
       r.job.set_state(pb::QUEUED);
       MG_RETURN_IF_ERROR(store_->Update(r));
       note = fs::exists(PathsFor(config_.data_dir, r.job.id()).checkpoint)
                  ? "interrupted run will resume from its checkpoint"
                  : "interrupted run will restart";
-      spdlog::info("job {}: {}", r.job.id(), note);
+      LogJob(spdlog::level::info, r.job.id(), "{}", note);
     }
     queue_.push_back(r.job.id());
     queued_options_[r.job.id()] = r.job.options();
@@ -71,10 +105,44 @@ Status Scheduler::Recover() {
   return OkStatus();
 }
 
+Status Scheduler::RecoverShared() {
+  // Other replicas run, stage and commit in this folder right now: only
+  // this replica's staging is certainly stale, and a job folder without a
+  // record may be an upload another replica is about to commit.
+  RemoveTree(StagingRoot(config_.data_dir, config_.replica));
+  const auto orphan_age = std::chrono::hours(1);
+  std::error_code ec;
+  for (const auto& entry :
+       fs::directory_iterator(config_.data_dir + "/jobs", ec)) {
+    auto age = fs::file_time_type::clock::now() -
+               fs::last_write_time(entry.path(), ec);
+    if (ec || age < orphan_age) continue;
+    if (store_->Get(entry.path().filename().string()).status().code() ==
+        StatusCode::kNotFound) {
+      spdlog::warn("removing {}: no committed job for an hour",
+                   entry.path().string());
+      RemoveTree(entry.path().string());
+    }
+  }
+  // Jobs of replicas that died; live replicas' runs are left alone.
+  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> requeued,
+                      cluster_->RequeueExpired(config_.max_crashes));
+  for (const JobRecord& r : requeued) {
+    PublishState(r,
+                 r.job.state() == pb::QUEUED
+                     ? "queued again: its replica stopped renewing the lease"
+                     : r.job.error(),
+                 0);
+  }
+  RefreshGauges();
+  return OkStatus();
+}
+
 void Scheduler::Start() {
   metrics_->workers().Set(config_.workers);
   for (int i = 0; i < config_.workers; ++i) {
-    workers_.emplace_back([this] { WorkerLoop(); });
+    workers_.emplace_back(
+        [this] { cluster_ ? ClusterWorkerLoop() : WorkerLoop(); });
   }
 }
 
@@ -92,7 +160,7 @@ void Scheduler::Shutdown() {
   }
   stopping_ = true;
   for (auto& [id, run] : running_) {
-    spdlog::info("job {}: interrupted by shutdown; stays queued", id);
+    LogJob(spdlog::level::info, id, "interrupted by shutdown; stays queued");
     run->token.Cancel();
   }
   lock.unlock();
@@ -107,6 +175,10 @@ bool Scheduler::accepting() const {
 }
 
 int64_t Scheduler::CountQueued() const {
+  if (cluster_) {  // the queue of every replica
+    auto counts = store_->CountByState("");
+    return counts.ok() ? (*counts)[pb::QUEUED] : 0;
+  }
   return static_cast<int64_t>(queue_.size());
 }
 
@@ -147,14 +219,25 @@ Status Scheduler::CheckCapacity(const std::string& tenant,
   return OkStatus();
 }
 
-Status Scheduler::Accept(JobRecord* record) {
+StatusOr<bool> Scheduler::Accept(JobRecord* record) {
   std::unique_lock<std::mutex> lock(mu_);
   bool queued = record->job.state() == pb::QUEUED;
-  if (queued && CountQueued() >= config_.queue_limit) {
-    return ResourceExhaustedError("queue is full; retry later");
+  // Quotas and the key are decided in the store's transaction: requests
+  // racing past CheckCapacity cannot overshoot them.
+  StoreQuotas quotas;
+  quotas.queue_limit = config_.queue_limit;
+  quotas.tenant_max_active = config_.tenant_max_queued;
+  quotas.tenant_max_bytes = config_.tenant_max_bytes;
+  MG_ASSIGN_OR_RETURN(std::optional<JobRecord> holder,
+                      store_->InsertAdmitted(record, quotas));
+  if (holder) {
+    *record = std::move(*holder);
+    return false;
   }
-  MG_RETURN_IF_ERROR(store_->Insert(record));
-  if (queued) {
+  if (queued && cluster_) {
+    PublishState(*record, "accepted",
+                 eta_->EstimateJobSeconds(record->job.options()));
+  } else if (queued) {
     queue_.push_back(record->job.id());
     queued_options_[record->job.id()] = record->job.options();
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
@@ -167,7 +250,7 @@ Status Scheduler::Accept(JobRecord* record) {
   lock.unlock();
   work_cv_.notify_one();
   RefreshGauges();
-  return OkStatus();
+  return true;
 }
 
 StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
@@ -176,8 +259,15 @@ StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
   if (auto it = running_.find(id); it != running_.end()) {
     it->second->user_cancelled = true;
     it->second->token.Cancel();
-    spdlog::info("job {}: cancel requested while running", id);
+    LogJob(spdlog::level::info, id, "cancel requested while running");
     return r;  // the worker records CANCELLED at the next step
+  }
+  if (cluster_ && r.job.state() == pb::RUNNING) {
+    // Running on another replica: its lease keeper sees the request.
+    MG_RETURN_IF_ERROR(cluster_->RequestCancel(id));
+    LogJob(spdlog::level::info, id, "cancel requested of replica {}",
+           r.job.replica());
+    return r;
   }
   if (r.job.state() == pb::QUEUED) {
     queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
@@ -185,10 +275,15 @@ StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     r.job.set_state(pb::CANCELLED);
     r.job.set_finished_unix_ms(NowUnixMs());
-    MG_RETURN_IF_ERROR(store_->Update(r));
+    if (Status s = store_->Update(r); !s.ok()) {
+      // A replica claimed it since it was read: cancel the run instead.
+      if (!cluster_ || s.code() != StatusCode::kAborted) return s;
+      MG_RETURN_IF_ERROR(cluster_->RequestCancel(id));
+      return store_->Get(id);
+    }
     metrics_->jobs_finished("cancelled").Increment();
     PublishState(r, "cancelled while queued", 0);
-    spdlog::info("job {}: cancelled while queued", id);
+    LogJob(spdlog::level::info, id, "cancelled while queued");
     lock.unlock();
     RefreshGauges();
   }
@@ -207,20 +302,28 @@ Status Scheduler::Delete(const std::string& id) {
     queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
     queued_options_.erase(id);
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
+    // A run on another replica stops at its next renewal: the record and
+    // with it the lease are gone.
     RemoveJobFiles(id);
   }
   MG_RETURN_IF_ERROR(store_->Delete(id));
   hub_->Forget(id);
-  spdlog::info("job {}: deleted", id);
+  LogJob(spdlog::level::info, id, "deleted");
   lock.unlock();
   RefreshGauges();
   return OkStatus();
 }
 
+Status Scheduler::AdmitCost(const pb::JobOptions& options,
+                            const CaptureShape& shape) const {
+  return Admit(options, shape, runner_->model(), AdmissionLimitsFor(config_));
+}
+
 void Scheduler::Decorate(pb::Job* job) {
   std::lock_guard<std::mutex> lock(mu_);
   if (auto it = running_.find(job->id()); it != running_.end()) {
-    job->set_eta_seconds(it->second->eta_seconds.load());
+    job->set_eta_seconds(it->second->live.eta_seconds());
+    *job->mutable_progress() = it->second->live.progress();
   } else if (job->state() == pb::QUEUED) {
     int position = 0;
     double eta = QueuedEtaLocked(job->id(), &position);
@@ -267,6 +370,11 @@ void Scheduler::PublishState(const JobRecord& r, const std::string& message,
 void Scheduler::RefreshGauges() {
   auto counts = store_->CountByState("");
   if (!counts.ok()) return;
+  // Shared store: the cluster's queue, which autoscaling divides by the
+  // replica count (deploy/kubernetes/scale-out/).
+  if (cluster_) {
+    metrics_->queue_depth().Set(static_cast<double>((*counts)[pb::QUEUED]));
+  }
   for (auto& [state, n] : *counts) {
     std::string name = StateName(state);
     for (char& c : name) c = static_cast<char>(tolower(c));
@@ -294,9 +402,17 @@ void Scheduler::WorkerLoop() {
       running_[id] = run;
       metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     }
-    metrics_->workers_busy().Increment();
-    Execute(id, run);
-    metrics_->workers_busy().Decrement();
+    metrics_->WorkerStarted();
+    // The worker thread's wall: the runner returns Status, but the
+    // bookkeeping around it must not end the process either.
+    const auto execute = [&] {
+      Execute(id, run);
+      return OkStatus();
+    };
+    if (Status s = CatchAll("worker", execute); !s.ok()) {
+      LogJob(spdlog::level::err, id, "{}", s.ToString());
+    }
+    metrics_->WorkerFinished();
     {
       std::lock_guard<std::mutex> lock(mu_);
       running_.erase(id);
@@ -310,7 +426,7 @@ void Scheduler::Execute(const std::string& id,
                         const std::shared_ptr<RunningJob>& run) {
   auto got = store_->Get(id);
   if (!got.ok()) {
-    spdlog::error("job {}: cannot load record: {}", id,
+    LogJob(spdlog::level::err, id, "cannot load record: {}",
                   got.status().ToString());
     return;
   }
@@ -322,33 +438,136 @@ void Scheduler::Execute(const std::string& id,
     r.job.set_state(pb::CANCELLED);
     r.job.set_finished_unix_ms(NowUnixMs());
     if (Status s = store_->Update(r); !s.ok()) {
-      spdlog::error("job {}: cannot record cancel: {}", id, s.ToString());
+      LogJob(spdlog::level::err, id, "cannot record cancel: {}", s.ToString());
     }
     metrics_->jobs_finished("cancelled").Increment();
     PublishState(r, "cancelled", 0);
     return;
   }
+  // Limits may have changed since the job was accepted (a restart with
+  // other flags): what cannot fit now is not started.
+  if (Status fits = AdmitCost(
+          r.job.options(),
+          CaptureShapeOf(r.job, PathsFor(config_.data_dir, id).input));
+      !fits.ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    r.job.set_state(pb::FAILED);
+    r.job.set_error(fits.ToString());
+    r.job.set_error_code(pb::JOB_ERROR_RESOURCE_EXHAUSTED);
+    r.job.set_finished_unix_ms(NowUnixMs());
+    if (Status s = store_->Update(r); !s.ok()) {
+      LogJob(spdlog::level::err, id, "cannot record outcome: {}",
+             s.ToString());
+    }
+    metrics_->jobs_finished("failed").Increment();
+    PublishState(r, r.job.error(), 0);
+    return;
+  }
+  if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
+    LogJob(spdlog::level::warn, id, "{}", s.ToString());
+  }
   r.job.set_state(pb::RUNNING);
   r.job.set_started_unix_ms(NowUnixMs());
   r.job.set_attempts(r.job.attempts() + 1);
   if (Status s = store_->Update(r); !s.ok()) {
-    spdlog::error("job {}: cannot mark running: {}", id, s.ToString());
+    LogJob(spdlog::level::err, id, "cannot mark running: {}", s.ToString());
     return;
+  }
+  Run(std::move(r), run);
+}
+
+void Scheduler::ClusterWorkerLoop() {
+  // Between claims a worker sleeps until the store announces a change
+  // (LISTEN/NOTIFY), polling as the fallback.
+  constexpr auto kClaimPoll = std::chrono::milliseconds(500);
+  int64_t generation =
+      cluster_->WaitForChange(-1, std::chrono::milliseconds(0));
+  bool claim_failing = false;
+  while (true) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stopping_ || draining_) return;
+    }
+    StatusOr<std::optional<JobRecord>> claimed =
+        cluster_->Claim(leases_->lease_ms());
+    if (!claimed.ok() && !claim_failing) {
+      spdlog::warn("cannot claim jobs: {}", claimed.status().message());
+    }
+    claim_failing = !claimed.ok();
+    if (!claimed.ok() || !*claimed) {
+      const int64_t seen = generation;
+      generation = cluster_->WaitForChange(generation, kClaimPoll);
+      if (generation != seen) RefreshGauges();  // jobs came or went
+      continue;
+    }
+    JobRecord r = std::move(**claimed);
+    const std::string id = r.job.id();
+    auto run = std::make_shared<RunningJob>();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      running_[id] = run;
+      if (stopping_) run->token.Cancel();  // claimed as shutdown began
+    }
+    leases_->Track(
+        id, [this, id](LeaseKeeper::Verdict v) { OnLeaseVerdict(id, v); });
+    metrics_->WorkerStarted();
+    Run(std::move(r), run);
+    metrics_->WorkerFinished();
+    leases_->Untrack(id);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      running_.erase(id);
+    }
+    drain_cv_.notify_all();
+    RefreshGauges();
+  }
+}
+
+void Scheduler::OnLeaseVerdict(const std::string& id,
+                               LeaseKeeper::Verdict verdict) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = running_.find(id);
+  if (it == running_.end()) return;
+  if (verdict == LeaseKeeper::Verdict::kLost) {
+    if (!it->second->lease_lost) {
+      LogJob(spdlog::level::warn, id,
+             "lease lost: stopping the run; another replica resumes it");
+    }
+    it->second->lease_lost = true;
+  } else if (!it->second->user_cancelled) {
+    LogJob(spdlog::level::info, id, "cancel requested through a replica");
+    it->second->user_cancelled = true;
+  }
+  it->second->token.Cancel();
+}
+
+void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
+  const std::string id = r.job.id();
+  const std::string method =
+      MethodName(NormalizeJobOptions(r.job.options()).method());
+  if (r.job.attempts() == 1) {
+    metrics_->queue_wait(method).Observe(
+        static_cast<double>(r.job.started_unix_ms() - r.job.created_unix_ms()) /
+        1000);
   }
   RefreshGauges();
   double estimate = eta_->EstimateJobSeconds(r.job.options());
-  run->eta_seconds.store(estimate);
+  run->live.set_eta_seconds(estimate);
   PublishState(r, "running (attempt " + std::to_string(r.job.attempts()) + ")",
                estimate);
-  spdlog::info("job {}: running {} (attempt {}, tenant {})", id,
-               MethodName(NormalizeJobOptions(r.job.options()).method()),
-               r.job.attempts(), r.tenant);
+  LogFields fields;
+  fields.job_id = id;
+  fields.tenant = r.tenant;
+  fields.method = method;
+  ScopedLogFields log_scope(fields);  // also the engine's lines of this run
+  spdlog::info("running (attempt {})", r.job.attempts());
 
-  JobProgress progress(id, NormalizeJobOptions(r.job.options()).method(), hub_,
-                       metrics_, eta_, &run->eta_seconds);
+  JobProgress progress(id, r.job.options(), hub_, metrics_, eta_,
+                       &run->live);
   auto t0 = std::chrono::steady_clock::now();
   StatusOr<JobRunResult> result = runner_->Run(r, &progress, &run->token);
-  progress.Finish();
+  const std::string failed_stage = progress.stage();
+  progress.Finish(result.ok() && !run->token.cancelled());
   double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
@@ -358,11 +577,12 @@ void Scheduler::Execute(const std::string& id,
     RemoveJobFiles(id);
     return;
   }
+  if (run->lease_lost) return;  // the lease's holder commits, not this run
   if (run->token.cancelled() && !run->user_cancelled) {
     // Shutdown: the record goes back to QUEUED; the checkpoint resumes it.
     r.job.set_state(pb::QUEUED);
     if (Status s = store_->Update(r); !s.ok()) {
-      spdlog::error("job {}: cannot requeue: {}", id, s.ToString());
+      LogJob(spdlog::level::err, id, "cannot requeue: {}", s.ToString());
     }
     return;
   }
@@ -380,20 +600,27 @@ void Scheduler::Execute(const std::string& id,
   } else {
     r.job.set_state(pb::FAILED);
     r.job.set_error(result.status().ToString());
+    r.job.set_error_code(JobErrorCodeFor(
+        result.status(), failed_stage,
+        NeedsModel(NormalizeJobOptions(r.job.options())) &&
+            model_fingerprint_.empty()));
     outcome = "failed";
   }
   r.stored_bytes = TreeBytes(PathsFor(config_.data_dir, id).dir);
   if (Status s = store_->Update(r); !s.ok()) {
-    spdlog::error("job {}: cannot record outcome: {}", id, s.ToString());
+    LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
+    // Shared store: the lease went to another replica meanwhile.
+    if (cluster_) return;
   }
   metrics_->jobs_finished(outcome).Increment();
   metrics_->job_duration().Observe(seconds);
+  metrics_->job_run(method).Observe(seconds);
   PublishState(r, outcome == "failed" ? r.job.error() : outcome, 0);
   if (outcome == "failed") {
-    spdlog::warn("job {}: failed after {:.1f} s: {}", id, seconds,
+    LogJob(spdlog::level::warn, id, "failed after {:.1f} s: {}", seconds,
                  r.job.error());
   } else {
-    spdlog::info("job {}: {} after {:.1f} s", id, outcome, seconds);
+    LogJob(spdlog::level::info, id, "{} after {:.1f} s", outcome, seconds);
   }
 }
 

@@ -15,8 +15,11 @@
 
 #include "server/config.h"
 #include "server/events/event_hub.h"
+#include "server/jobs/admission.h"
 #include "server/jobs/eta.h"
+#include "server/jobs/job_progress.h"
 #include "server/jobs/job_runner.h"
+#include "server/jobs/lease_keeper.h"
 #include "server/metrics/service_metrics.h"
 #include "server/store/job_store.h"
 
@@ -45,13 +48,18 @@ class Scheduler {
   // a job of `incoming_bytes`; UNAVAILABLE while shutting down.
   Status CheckCapacity(const std::string& tenant, int64_t incoming_bytes);
   // Commits `record` (QUEUED, or SUCCEEDED for a cache hit) and enqueues it.
-  Status Accept(JobRecord* record);
+  // Quotas and the idempotency key are decided at the commit; false: a job
+  // of the tenant already holds the key and *record is now that job.
+  StatusOr<bool> Accept(JobRecord* record);
   // Every state: queued jobs end at once, running ones at their next step,
   // finished ones are returned unchanged.
   StatusOr<JobRecord> Cancel(const std::string& id);
   // Cancels if needed and removes the record and every file of the job.
   Status Delete(const std::string& id);
 
+  // Admission by cost (admission.h) with this server's limits and model.
+  Status AdmitCost(const pb::JobOptions& options,
+                   const CaptureShape& shape) const;
   // Fills the live fields of a stored job (queue position, ETA).
   void Decorate(pb::Job* job);
   bool accepting() const;
@@ -61,11 +69,19 @@ class Scheduler {
     CancelToken token;
     bool user_cancelled = false;  // vs. interrupted by shutdown
     bool deleted = false;
-    std::atomic<double> eta_seconds{-1};  // latest whole-job estimate
+    bool lease_lost = false;  // shared store: another replica may run it
+    LiveProgress live;        // ETA and stage, for GetJob and ListJobs
   };
 
   void WorkerLoop();
+  // Shared store: workers claim from the store's queue instead.
+  void ClusterWorkerLoop();
+  Status RecoverShared();
+  void OnLeaseVerdict(const std::string& id, LeaseKeeper::Verdict verdict);
+  // Marks a locally queued job RUNNING, then runs it.
   void Execute(const std::string& id, const std::shared_ptr<RunningJob>& run);
+  // Runs a RUNNING job and commits its outcome.
+  void Run(JobRecord r, const std::shared_ptr<RunningJob>& run);
   void PublishState(const JobRecord& record, const std::string& message,
                     double eta_seconds);
   void RefreshGauges();
@@ -80,6 +96,8 @@ class Scheduler {
   EtaEstimator* eta_;
   const JobRunner* runner_;
   const std::string model_fingerprint_;
+  ClusterStore* const cluster_;          // null: this server alone
+  std::unique_ptr<LeaseKeeper> leases_;  // with cluster_
 
   mutable std::mutex mu_;
   std::condition_variable work_cv_;   // workers wait for jobs

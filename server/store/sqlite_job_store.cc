@@ -1,6 +1,11 @@
 #include "server/store/sqlite_job_store.h"
 
+#include <spdlog/spdlog.h>
 #include <sqlite3.h>
+
+#include <cstring>
+
+#include "server/util/clock.h"
 
 namespace mg::server {
 
@@ -24,11 +29,23 @@ CREATE TABLE IF NOT EXISTS jobs (
 CREATE INDEX IF NOT EXISTS jobs_tenant ON jobs (tenant, seq);
 CREATE INDEX IF NOT EXISTS jobs_state ON jobs (state, seq);
 CREATE INDEX IF NOT EXISTS jobs_cache ON jobs (tenant, cache_key, state);
-CREATE INDEX IF NOT EXISTS jobs_idem ON jobs (tenant, idempotency_key);
+DROP INDEX IF EXISTS jobs_idem;
+)sql";
+
+// Each idempotency key names one job of its tenant, decided by the index
+// at commit. Older databases may hold duplicates: the later jobs keep
+// everything but the key.
+constexpr char kUniqueKeys[] = R"sql(
+UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
+  (SELECT MIN(seq) FROM jobs WHERE idempotency_key != ''
+   GROUP BY tenant, idempotency_key);
+CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem_key ON jobs (tenant, idempotency_key)
+  WHERE idempotency_key != '';
 )sql";
 
 constexpr char kColumns[] =
-    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos";
+    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos, "
+    "request_hash";
 
 }  // namespace
 
@@ -85,6 +102,7 @@ class SqliteJobStore::Statement {
     r->idempotency_key = Blob(2);
     r->cache_key = Blob(3);
     r->stored_bytes = Int(4);
+    r->request_hash = Blob(7);
     if (!r->job.ParseFromString(Blob(5)) ||
         !r->raw_photos.ParseFromString(Blob(6))) {
       return DataLossError("job store: unreadable record at seq " +
@@ -121,6 +139,36 @@ StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
   MG_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL;"));
   MG_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=FULL;"));
   MG_RETURN_IF_ERROR(store->Exec(kSchema));
+  MG_ASSIGN_OR_RETURN(
+      int64_t has_hash,
+      store->QueryInt("SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE "
+                      "name = 'request_hash'",
+                      {}));
+  if (has_hash == 0) {
+    MG_RETURN_IF_ERROR(store->Exec(
+        "ALTER TABLE jobs ADD COLUMN request_hash TEXT NOT NULL DEFAULT '';"));
+  }
+  // label and updated_ms (ListJobs filters) came after the first schema.
+  for (const char* column : {"label TEXT NOT NULL DEFAULT ''",
+                             "updated_ms INTEGER NOT NULL DEFAULT 0"}) {
+    const std::string name(column, std::strchr(column, ' '));
+    MG_ASSIGN_OR_RETURN(
+        int64_t present,
+        store->QueryInt(
+            "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = ?1",
+            {name}));
+    if (present == 0) {
+      MG_RETURN_IF_ERROR(
+          store->Exec(std::string("ALTER TABLE jobs ADD COLUMN ") + column));
+    }
+  }
+  MG_RETURN_IF_ERROR(store->Exec(kUniqueKeys));
+  if (int cleared = sqlite3_changes(db); cleared > 0) {
+    spdlog::warn(
+        "job store: {} job(s) shared an idempotency key with an earlier job; "
+        "their key was cleared (the jobs are kept)",
+        cleared);
+  }
   return store;
 }
 
@@ -138,10 +186,16 @@ Status SqliteJobStore::Exec(const std::string& sql) {
 
 Status SqliteJobStore::Insert(JobRecord* record) {
   std::lock_guard<std::mutex> lock(mu_);
+  return InsertLocked(record);
+}
+
+Status SqliteJobStore::InsertLocked(JobRecord* record) {
+  record->job.set_updated_unix_ms(NowUnixMs());
   Statement st(db_,
                "INSERT INTO jobs (id, tenant, state, finished_ms, "
-               "idempotency_key, cache_key, stored_bytes, job, raw_photos) "
-               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+               "idempotency_key, cache_key, stored_bytes, job, raw_photos, "
+               "request_hash, label, updated_ms) VALUES (?1, ?2, ?3, ?4, ?5, "
+               "?6, ?7, ?8, ?9, ?10, ?11, ?12)");
   MG_RETURN_IF_ERROR(st.status());
   st.BindText(1, record->job.id());
   st.BindText(2, record->tenant);
@@ -152,23 +206,104 @@ Status SqliteJobStore::Insert(JobRecord* record) {
   st.Bind(7, record->stored_bytes);
   st.BindBlob(8, record->job.SerializeAsString());
   st.BindBlob(9, record->raw_photos.SerializeAsString());
+  st.BindText(10, record->request_hash);
+  st.BindText(11, record->job.label());
+  st.Bind(12, record->job.updated_unix_ms());
   MG_RETURN_IF_ERROR(st.StepDone());
   record->seq = sqlite3_last_insert_rowid(db_);
   return OkStatus();
 }
 
+StatusOr<std::optional<JobRecord>> SqliteJobStore::InsertAdmitted(
+    JobRecord* record, const StoreQuotas& limits) {
+  std::lock_guard<std::mutex> lock(mu_);
+  // IMMEDIATE: the write lock is taken before the counts are read, so no
+  // other connection to the file can insert in between.
+  MG_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE;"));
+  StatusOr<std::optional<JobRecord>> result = AdmitLocked(record, limits);
+  if (result.ok() && !result->has_value()) {
+    if (Status s = Exec("COMMIT;"); !s.ok()) {
+      Exec("ROLLBACK;");
+      return s;
+    }
+  } else {
+    Exec("ROLLBACK;");
+  }
+  return result;
+}
+
+StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
+    JobRecord* record, const StoreQuotas& limits) {
+  if (!record->idempotency_key.empty()) {
+    MG_ASSIGN_OR_RETURN(
+        std::vector<JobRecord> holders,
+        QueryLocked(std::string("SELECT ") + kColumns +
+                        " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2"
+                        " AND idempotency_key != '' LIMIT 1",
+                    {record->tenant, record->idempotency_key}));
+    if (!holders.empty()) {
+      return std::optional<JobRecord>(std::move(holders.front()));
+    }
+  }
+  const int64_t queued = static_cast<int64_t>(pb::QUEUED);
+  const int64_t running = static_cast<int64_t>(pb::RUNNING);
+  if (record->job.state() == pb::QUEUED && limits.queue_limit > 0) {
+    MG_ASSIGN_OR_RETURN(
+        int64_t n,
+        QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE state = ?1", {queued}));
+    if (n >= limits.queue_limit) {
+      return ResourceExhaustedError("queue is full (" + std::to_string(n) +
+                                    " jobs waiting, --queue-limit " +
+                                    std::to_string(limits.queue_limit) +
+                                    "); retry later");
+    }
+  }
+  if (record->job.state() == pb::QUEUED && limits.tenant_max_active > 0) {
+    MG_ASSIGN_OR_RETURN(int64_t n,
+                        QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE "
+                                       "tenant = ?1 AND state IN (?2, ?3)",
+                                       {record->tenant, queued, running}));
+    if (n >= limits.tenant_max_active) {
+      return ResourceExhaustedError(
+          "tenant quota: " + std::to_string(n) +
+          " jobs queued or running (--tenant-max-queued " +
+          std::to_string(limits.tenant_max_active) +
+          "); wait for some to finish or cancel them");
+    }
+  }
+  if (limits.tenant_max_bytes > 0) {
+    MG_ASSIGN_OR_RETURN(
+        int64_t stored,
+        QueryIntLocked("SELECT COALESCE(SUM(stored_bytes), 0) FROM jobs WHERE "
+                       "tenant = ?1",
+                       {record->tenant}));
+    if (stored + record->stored_bytes > limits.tenant_max_bytes) {
+      return ResourceExhaustedError(
+          "tenant storage quota: " + std::to_string(stored) +
+          " bytes stored + " + std::to_string(record->stored_bytes) +
+          " for this job exceeds " + std::to_string(limits.tenant_max_bytes) +
+          " (--tenant-max-bytes); delete old jobs first");
+    }
+  }
+  MG_RETURN_IF_ERROR(InsertLocked(record));
+  return std::optional<JobRecord>();
+}
+
 Status SqliteJobStore::Update(const JobRecord& record) {
   std::lock_guard<std::mutex> lock(mu_);
+  pb::Job job = record.job;
+  job.set_updated_unix_ms(NowUnixMs());
   Statement st(db_,
                "UPDATE jobs SET state = ?2, finished_ms = ?3, cache_key = ?4, "
-               "stored_bytes = ?5, job = ?6 WHERE id = ?1");
+               "stored_bytes = ?5, job = ?6, updated_ms = ?7 WHERE id = ?1");
   MG_RETURN_IF_ERROR(st.status());
-  st.BindText(1, record.job.id());
-  st.Bind(2, static_cast<int64_t>(record.job.state()));
-  st.Bind(3, record.job.finished_unix_ms());
+  st.BindText(1, job.id());
+  st.Bind(2, static_cast<int64_t>(job.state()));
+  st.Bind(3, job.finished_unix_ms());
   st.BindText(4, record.cache_key);
   st.Bind(5, record.stored_bytes);
-  st.BindBlob(6, record.job.SerializeAsString());
+  st.BindBlob(6, job.SerializeAsString());
+  st.Bind(7, job.updated_unix_ms());
   MG_RETURN_IF_ERROR(st.StepDone());
   if (sqlite3_changes(db_) == 0) {
     return NotFoundError("job " + record.job.id() + " not found");
@@ -179,6 +314,11 @@ Status SqliteJobStore::Update(const JobRecord& record) {
 StatusOr<std::vector<JobRecord>> SqliteJobStore::Query(
     const std::string& sql, const std::vector<Arg>& args) {
   std::lock_guard<std::mutex> lock(mu_);
+  return QueryLocked(sql, args);
+}
+
+StatusOr<std::vector<JobRecord>> SqliteJobStore::QueryLocked(
+    const std::string& sql, const std::vector<Arg>& args) {
   Statement st(db_, sql, args);
   MG_RETURN_IF_ERROR(st.status());
   std::vector<JobRecord> out;
@@ -204,6 +344,11 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::QueryFirst(
 StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
                                            const std::vector<Arg>& args) {
   std::lock_guard<std::mutex> lock(mu_);
+  return QueryIntLocked(sql, args);
+}
+
+StatusOr<int64_t> SqliteJobStore::QueryIntLocked(const std::string& sql,
+                                                 const std::vector<Arg>& args) {
   Statement st(db_, sql, args);
   MG_RETURN_IF_ERROR(st.status());
   if (st.Step() != SQLITE_ROW) {
@@ -245,6 +390,14 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
     args.emplace_back(q.finished_before_ms);
     sql += " AND finished_ms > 0 AND finished_ms < " + next();
   }
+  if (!q.label.empty()) {
+    args.emplace_back(q.label);
+    sql += " AND label = " + next();
+  }
+  if (q.updated_after_ms > 0) {
+    args.emplace_back(q.updated_after_ms);
+    sql += " AND updated_ms > " + next();
+  }
   sql += q.oldest_first ? " ORDER BY seq ASC" : " ORDER BY seq DESC";
   if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
   return Query(sql, args);
@@ -282,7 +435,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::FindByIdempotencyKey(
     const std::string& tenant, const std::string& key) {
   return QueryFirst(std::string("SELECT ") + kColumns +
                         " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2 "
-                        "ORDER BY seq LIMIT 1",
+                        "AND idempotency_key != '' LIMIT 1",
                     {tenant, key});
 }
 

@@ -22,6 +22,8 @@ class SqliteJobStore : public JobStore {
   ~SqliteJobStore() override;
 
   Status Insert(JobRecord* record) override;
+  StatusOr<std::optional<JobRecord>> InsertAdmitted(
+      JobRecord* record, const StoreQuotas& limits) override;
   Status Update(const JobRecord& record) override;
   StatusOr<JobRecord> Get(const std::string& id) override;
   StatusOr<std::vector<JobRecord>> List(const JobQuery& query) override;
@@ -41,6 +43,14 @@ class SqliteJobStore : public JobStore {
 
   explicit SqliteJobStore(sqlite3* db) : db_(db) {}
   Status Exec(const std::string& sql);
+  // The *Locked calls expect mu_ held (InsertAdmitted's transaction).
+  Status InsertLocked(JobRecord* record);
+  StatusOr<std::optional<JobRecord>> AdmitLocked(JobRecord* record,
+                                                 const StoreQuotas& limits);
+  StatusOr<std::vector<JobRecord>> QueryLocked(const std::string& sql,
+                                               const std::vector<Arg>& args);
+  StatusOr<int64_t> QueryIntLocked(const std::string& sql,
+                                   const std::vector<Arg>& args);
   // Runs a SELECT of the record columns; `args` bind to ?1, ?2, ...
   StatusOr<std::vector<JobRecord>> Query(const std::string& sql,
                                          const std::vector<Arg>& args);

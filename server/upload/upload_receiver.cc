@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <set>
 
+#include "core/io/capture_io.h"
 #include "server/upload/image_header.h"
 #include "server/util/files.h"
+#include "server/util/utf8.h"
 
 namespace mg::server {
 
@@ -17,6 +19,55 @@ bool IsCalibration(const std::string& name) {
                    name) != std::end(kCalibrationFiles);
 }
 constexpr int64_t kMaxCalibrationBytes = 1 << 20;
+constexpr int64_t kMaxDeclaredBytes = int64_t{1} << 62;
+
+// A free-text field: at most `max` bytes of UTF-8 on one line.
+Status CheckText(const char* field, const std::string& value, int max) {
+  if (static_cast<int64_t>(value.size()) > max) {
+    return InvalidArgumentError(std::string(field) + " is " +
+                                std::to_string(value.size()) +
+                                " bytes; the limit is " + std::to_string(max));
+  }
+  if (!IsValidUtf8(value)) {
+    return InvalidArgumentError(std::string(field) + " is not valid UTF-8");
+  }
+  if (HasControlCharacter(value)) {
+    return InvalidArgumentError(std::string(field) +
+                                " holds a control character (newline, tab, "
+                                "escape...)");
+  }
+  return OkStatus();
+}
+
+// A file name as the header lists it; `n` may hold anything a client sent,
+// so messages quote it only once it is known to be short, printable text.
+Status CheckFileName(const std::string& n) {
+  if (n.size() > static_cast<size_t>(kMaxFileNameBytes) || !IsValidUtf8(n) ||
+      HasControlCharacter(n)) {
+    return InvalidArgumentError(
+        "files[].name: a name of " + std::to_string(n.size()) +
+        " bytes is not a short, printable UTF-8 file name (at most " +
+        std::to_string(kMaxFileNameBytes) + " bytes)");
+  }
+  if (!IsPlainFileName(n)) {
+    return InvalidArgumentError("file name '" + n +
+                                "' must be a plain name without folders");
+  }
+  return OkStatus();
+}
+
+// Photos of a registered capture are named by view: 00.png, 01.png, ...
+Status CheckPhotoName(const std::string& n) {
+  MG_ASSIGN_OR_RETURN(std::optional<int> index, PhotoViewIndex(n));
+  if (!index) {
+    return InvalidArgumentError(
+        "photo " + n +
+        ": a registered capture names its photos by view number (00.png, "
+        "01.png, ...) to match the rows of camera_pos.txt");
+  }
+  return OkStatus();
+}
+
 }  // namespace
 
 UploadReceiver::UploadReceiver(const pb::SubmitHeader& header,
@@ -25,20 +76,38 @@ UploadReceiver::UploadReceiver(const pb::SubmitHeader& header,
     : header_(header), dir_(std::move(staging_dir)), limits_(limits) {
   for (const pb::FileInfo& f : header_.files()) {
     if (HasImageExtension(f.name())) ++num_images_;
-    declared_bytes_ += std::max<int64_t>(0, f.size());
+    // Saturating: sizes are whatever a client declared.
+    declared_bytes_ = std::min(
+        kMaxDeclaredBytes,
+        declared_bytes_ + std::clamp<int64_t>(f.size(), 0, kMaxDeclaredBytes));
     files_[f.name()].declared = f.size();
   }
 }
 
 Status UploadReceiver::CheckHeader() const {
   const bool raw = header_.has_raw_photos();
+  MG_RETURN_IF_ERROR(
+      CheckText("label", header_.label(), limits_.max_label_bytes));
+  MG_RETURN_IF_ERROR(CheckText("idempotency_key", header_.idempotency_key(),
+                               limits_.max_idempotency_key_bytes));
+  // Counted before the per-file checks, so a header of a million names is
+  // refused without walking them.
+  if (num_images_ > limits_.max_images) {
+    return ResourceExhaustedError(
+        std::to_string(num_images_) + " images exceed the server's limit of " +
+        std::to_string(limits_.max_images) + " per job (--max-images)");
+  }
+  if (header_.files_size() > limits_.max_images + 4) {
+    return InvalidArgumentError(std::to_string(header_.files_size()) +
+                                " files listed: a capture is at most " +
+                                std::to_string(limits_.max_images) +
+                                " photos (--max-images) and 4 calibration "
+                                "files");
+  }
   std::set<std::string> seen;
   for (const pb::FileInfo& f : header_.files()) {
     const std::string& n = f.name();
-    if (!IsPlainFileName(n)) {
-      return InvalidArgumentError("file name '" + n +
-                                  "' must be a plain name without folders");
-    }
+    MG_RETURN_IF_ERROR(CheckFileName(n));
     if (!seen.insert(n).second) {
       return InvalidArgumentError("file " + n + " is listed twice");
     }
@@ -58,14 +127,10 @@ Status UploadReceiver::CheckHeader() const {
     if (!image && f.size() > kMaxCalibrationBytes) {
       return InvalidArgumentError("calibration file " + n + " is too large");
     }
+    if (image && !raw) MG_RETURN_IF_ERROR(CheckPhotoName(n));
   }
   if (num_images_ == 0) {
     return InvalidArgumentError("the capture has no images (PNG or JPEG)");
-  }
-  if (num_images_ > limits_.max_images) {
-    return InvalidArgumentError(
-        std::to_string(num_images_) + " images exceed the server's limit of " +
-        std::to_string(limits_.max_images) + " per job (--max-images)");
   }
   if (declared_bytes_ > limits_.max_bytes) {
     return ResourceExhaustedError(
@@ -74,22 +139,15 @@ Status UploadReceiver::CheckHeader() const {
         std::to_string(limits_.max_bytes) +
         " bytes per job (--max-upload-bytes); downscale or send fewer photos");
   }
-  if (raw) {
-    if (!(header_.raw_photos().frame_size_cm() > 0)) {
-      return InvalidArgumentError(
-          "raw photos need raw_photos.frame_size_cm > 0 (the measured outer "
-          "extent of the marker ring)");
-    }
-    if (!(header_.raw_photos().frame_depth_cm() >= 0)) {
-      return InvalidArgumentError("raw_photos.frame_depth_cm must be >= 0");
-    }
-  } else {
-    for (int i = 0; i < 3; ++i) {  // light_power.txt may be defaulted
-      if (!seen.count(kCalibrationFiles[i])) {
+  if (!raw) {
+    // All four, as LoadLighting reads them when the job runs.
+    for (const char* name : kCalibrationFiles) {
+      if (!seen.count(name)) {
         return InvalidArgumentError(
-            std::string("missing calibration file ") + kCalibrationFiles[i] +
-            ": a registered capture needs camera_pos.txt, light_pos.txt and "
-            "image_size.txt (or send raw photos with a frame size)");
+            std::string("missing calibration file ") + name +
+            ": a registered capture needs camera_pos.txt, light_pos.txt, "
+            "image_size.txt and light_power.txt (or send raw photos with a "
+            "frame size)");
       }
     }
   }
@@ -104,7 +162,12 @@ Status UploadReceiver::Open() {
 Status UploadReceiver::Write(const pb::FileChunk& chunk) {
   auto it = files_.find(chunk.name());
   if (it == files_.end()) {
-    return InvalidArgumentError("chunk for undeclared file '" + chunk.name() +
+    // Declared names are short; this one may be megabytes.
+    const std::string shown =
+        chunk.name().size() <= static_cast<size_t>(kMaxFileNameBytes)
+            ? chunk.name()
+            : chunk.name().substr(0, 64) + "...";
+    return InvalidArgumentError("chunk for undeclared file '" + shown +
                                 "'; list every file in the header");
   }
   File& f = it->second;
@@ -150,8 +213,9 @@ Status UploadReceiver::Finish() {
     f.digest = f.hash->HexDigest();
     if (!HasImageExtension(name)) continue;
     MG_ASSIGN_OR_RETURN(ImageDims d, ReadImageDims(dir_ + "/" + name));
-    if (d.width * d.height > limits_.max_pixels) {
-      return InvalidArgumentError(
+    // Divided, not multiplied: a header may claim 2^32 x 2^32.
+    if (d.width > limits_.max_pixels / d.height) {
+      return ResourceExhaustedError(
           "image " + name + " has " + std::to_string(d.width) + "x" +
           std::to_string(d.height) + " pixels, over the server's limit of " +
           std::to_string(limits_.max_pixels) + " (--max-pixels)");

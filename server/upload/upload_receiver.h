@@ -10,9 +10,9 @@
 #include <memory>
 #include <string>
 
+#include "core/engine/sha256.h"
 #include "core/engine/status.h"
 #include "materialgan/v1/materialgan.pb.h"
-#include "server/util/sha256.h"
 
 namespace mg::server {
 
@@ -22,7 +22,12 @@ struct UploadLimits {
   int max_images = 64;
   int64_t max_bytes = int64_t{512} << 20;
   int64_t max_pixels = 50'000'000;
+  int max_label_bytes = 256;
+  int max_idempotency_key_bytes = 128;
 };
+
+// File names longer than this are refused (most file systems' limit).
+constexpr int kMaxFileNameBytes = 255;
 
 // The calibration files of a registered capture (shared/captures format).
 extern const char* const kCalibrationFiles[4];
@@ -32,8 +37,9 @@ class UploadReceiver {
   UploadReceiver(const pb::SubmitHeader& header, std::string staging_dir,
                  const UploadLimits& limits);
 
-  // Names, counts and declared sizes; INVALID_ARGUMENT or
-  // RESOURCE_EXHAUSTED (bytes) naming what to fix.
+  // Names, counts, declared sizes, label and idempotency key:
+  // INVALID_ARGUMENT naming the field for malformed or over-long values,
+  // RESOURCE_EXHAUSTED for the server's image, pixel and byte limits.
   Status CheckHeader() const;
   Status Open();  // creates the staging folder
   Status Write(const pb::FileChunk& chunk);

@@ -59,7 +59,7 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
     const char* name;
     std::function<Files()> files;
     grpc::StatusCode code;
-    const char* message;  // must appear in the error message
+    const char* message;  // must appear in the error message (OK: none)
   };
   const std::vector<Case> cases = {
       {"good capture", [] { return Good(); }, grpc::StatusCode::OK, ""},
@@ -92,7 +92,7 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
          }
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "--max-images"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-images"},
       {"mismatched sizes",
        [] {
          Files f = Good();
@@ -101,7 +101,7 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
        },
        grpc::StatusCode::INVALID_ARGUMENT, "same size"},
       {"too many pixels", [] { return ReadFolder(root_ + "/big"); },
-       grpc::StatusCode::INVALID_ARGUMENT, "--max-pixels"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels"},
       {"oversized upload (declared size alone is over the limit)",
        [] {
          Files f = Good();
@@ -122,14 +122,19 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
          f["camera_pos.txt"] = "0,0,17\n";  // one camera, three photos
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, ""},
+       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     grpc::Status s = Submit(c.files());
     EXPECT_EQ(s.error_code(), c.code) << s.error_message();
-    EXPECT_NE(s.error_message().find(c.message), std::string::npos)
-        << s.error_message();
+    if (c.code == grpc::StatusCode::OK) {
+      EXPECT_EQ(s.error_message(), "");
+    } else {
+      ASSERT_NE(std::string(c.message), "");
+      EXPECT_NE(s.error_message().find(c.message), std::string::npos)
+          << s.error_message();
+    }
   }
 }
 

@@ -4,13 +4,20 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "tests/service/harness.h"
+#include "tests/service/job_results.h"
 
 namespace mg::testing {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Another tenant's job is answered as if it did not exist.
+bool Refused(const grpc::Status& s) {
+  return s.error_code() == grpc::StatusCode::NOT_FOUND;
+}
 
 TEST(Tenants, IsolationAndAuthentication) {
   const std::string root = MakeTempDir("mg-tenant-");
@@ -38,7 +45,7 @@ TEST(Tenants, IsolationAndAuthentication) {
     req.set_id(job.id());
     pb::Job seen;
     EXPECT_EQ(stub->GetJob(ctx.get(), req, &seen).error_code(),
-              grpc::StatusCode::PERMISSION_DENIED);
+              grpc::StatusCode::NOT_FOUND);
   }
   {
     auto ctx = Context("bob-token");
@@ -46,7 +53,7 @@ TEST(Tenants, IsolationAndAuthentication) {
     req.set_id(job.id());
     pb::Job seen;
     EXPECT_EQ(stub->CancelJob(ctx.get(), req, &seen).error_code(),
-              grpc::StatusCode::PERMISSION_DENIED);
+              grpc::StatusCode::NOT_FOUND);
   }
   {
     auto ctx = Context("bob-token");
@@ -61,13 +68,46 @@ TEST(Tenants, IsolationAndAuthentication) {
     ASSERT_EQ(list.jobs_size(), 1);
     EXPECT_EQ(list.jobs(0).id(), job.id());
   }
-  // The client reads the token from MG_TOKEN; another tenant's exits 5.
+  // The client reads the token from MG_TOKEN; another tenant's job is one
+  // it cannot find (exit 6), as if it did not exist.
   ClientResult bob = RunClient({"--server", server.address(), "get", job.id()},
                                {{"MG_TOKEN", "bob-token"}});
-  EXPECT_EQ(bob.exit_code, 5) << bob.err;
+  EXPECT_EQ(bob.exit_code, 6) << bob.err;
   ClientResult alice = RunClient({"--server", server.address(), "--token",
                                   "alice-token", "get", job.id()});
   EXPECT_EQ(alice.exit_code, 0) << alice.err;
+
+  // Bob cannot watch, download or delete Alice's finished job.
+  ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60, nullptr,
+                           "alice-token"));
+  grpc::Status watched;
+  EXPECT_TRUE(WatchAll(stub.get(), job.id(), &watched, "bob-token").empty());
+  EXPECT_TRUE(Refused(watched)) << watched.error_message();
+  std::map<std::string, std::string> stolen;
+  grpc::Status downloaded =
+      DownloadAll(stub.get(), job.id(), &stolen, "bob-token");
+  EXPECT_TRUE(Refused(downloaded)) << downloaded.error_message();
+  EXPECT_TRUE(stolen.empty()) << stolen.size() << " files leaked";
+  {
+    auto ctx = Context("bob-token");
+    pb::DeleteJobRequest req;
+    req.set_id(job.id());
+    pb::DeleteJobResponse reply;
+    EXPECT_TRUE(Refused(stub->DeleteJob(ctx.get(), req, &reply)));
+  }
+  ClientResult bob_delete = RunClient({"--server", server.address(), "--token",
+                                       "bob-token", "delete", job.id()});
+  EXPECT_EQ(bob_delete.exit_code, 6) << bob_delete.err;
+  // Alice's job is intact: its events and files whole.
+  EXPECT_TRUE(fs::exists(fs::path(root) / "data" / "jobs" / job.id()));
+  grpc::Status own;
+  const auto events = WatchAll(stub.get(), job.id(), &own, "alice-token");
+  EXPECT_TRUE(own.ok()) << own.error_message();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().state(), pb::SUCCEEDED);
+  std::map<std::string, std::string> mine;
+  EXPECT_TRUE(DownloadAll(stub.get(), job.id(), &mine, "alice-token").ok());
+  EXPECT_TRUE(mine.count("maps.f32"));
 
   // Bob deleting his data leaves Alice's job alone.
   ClientResult purge = RunClient({"--server", server.address(), "--token",

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace mg::torch_file {
@@ -41,6 +42,7 @@ namespace {
 
 constexpr int kMaxDepth = 256;
 constexpr size_t kMaxMemo = size_t(1) << 26;
+constexpr int64_t kMaxReachVisits = 50'000'000;  // per load (Reaches)
 
 using K = Value::Kind;
 
@@ -130,10 +132,38 @@ class Machine {
     MG_RETURN_IF_ERROR(Need(length_bytes));
     return PushText(kind, ReadLe(length_bytes));
   }
+  // True when `target` is `from` or inside it: adding `from` to `target`
+  // would make a cycle of shared pointers, which is never freed (a memo
+  // reference can put a list into itself; torch.save never writes one).
+  // Also true once the walks of one load have visited kMaxReachVisits
+  // objects, so a hostile graph cannot make the checks quadratic.
+  bool Reaches(const ValuePtr& from, const Value* target) {
+    std::vector<const Value*> todo = {from.get()};
+    std::unordered_set<const Value*> seen;
+    while (!todo.empty()) {
+      const Value* v = todo.back();
+      todo.pop_back();
+      if (v == target || ++reach_visits_ > kMaxReachVisits) return true;
+      if (!seen.insert(v).second) continue;
+      for (const auto& item : v->items) todo.push_back(item.get());
+      for (const auto& [key, value] : v->entries) {
+        todo.push_back(key.get());
+        todo.push_back(value.get());
+      }
+    }
+    return false;
+  }
   Status AddToContainer(const ValuePtr& target, std::vector<ValuePtr> items,
                         bool pairs) {
     int depth = target->depth;
-    for (const auto& item : items) depth = std::max(depth, item->depth + 1);
+    for (const auto& item : items) {
+      if (Reaches(item, target.get())) {
+        return Fail(
+            "an object contains itself (or the object graph is too "
+            "large to check)");
+      }
+      depth = std::max(depth, item->depth + 1);
+    }
     if (depth > kMaxDepth) return Fail("objects nested too deeply");
     target->depth = depth;
     if (pairs) {
@@ -196,6 +226,7 @@ class Machine {
   std::vector<ValuePtr> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<size_t, ValuePtr> memo_;
+  int64_t reach_visits_ = 0;
 };
 
 StatusOr<ValuePtr> Machine::Run(size_t* consumed) {

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "core/engine/catch_all.h"
 #include "core/io/registration/blur_estimate.h"
 #include "core/io/registration/calibration.h"
 #include "core/io/registration/corner_matching.h"
@@ -39,35 +40,6 @@ std::string Fixed(double v, int digits = 2) {
   s.precision(digits);
   s << v;
   return s.str();
-}
-
-Status ValidateOptions(const std::vector<std::string>& files,
-                       const RegistrationOptions& o) {
-  if (files.empty()) return InvalidArgumentError("no photos given");
-  if (!(o.size_cm > 0) || !std::isfinite(o.size_cm)) {
-    return InvalidArgumentError(
-        "size: the measured frame size must be a positive number of cm");
-  }
-  if (!(o.depth_cm >= 0) || o.depth_cm >= o.size_cm) {
-    return InvalidArgumentError(
-        "depth: must be >= 0 cm and smaller than the frame size");
-  }
-  if (!(o.crop_fraction > 0) || o.crop_fraction > 12.0 / 18.0) {
-    return InvalidArgumentError(
-        "crop_fraction: must lie in (0, 2/3] (the frame's cut-out)");
-  }
-  if (o.full_resolution < 0 || o.full_resolution > 8192) {
-    return InvalidArgumentError("full_resolution: must be 0 (auto) or 1..8192");
-  }
-  if (!(o.max_reprojection_px > 0) || !(o.max_blur_px > 0)) {
-    return InvalidArgumentError(
-        "max_reprojection_px and max_blur_px must be positive");
-  }
-  if (o.min_photos < 1 || o.min_tags < 4 || o.min_tags > kFrameTagCount) {
-    return InvalidArgumentError(
-        "min_photos must be >= 1 and min_tags in 4..16");
-  }
-  return OkStatus();
 }
 
 std::string IdList(const std::vector<int>& ids) {
@@ -213,9 +185,39 @@ std::string DropSummary(const std::vector<PhotoReport>& reports) {
 
 }  // namespace
 
-StatusOr<RegistrationResult> RegisterPhotos(
+Status ValidateRegistrationOptions(const std::vector<std::string>& files,
+                                   const RegistrationOptions& o) {
+  if (files.empty()) return InvalidArgumentError("no photos given");
+  if (!(o.size_cm > 0) || !std::isfinite(o.size_cm)) {
+    return InvalidArgumentError(
+        "size: the measured frame size must be a positive number of cm");
+  }
+  if (!(o.depth_cm >= 0) || o.depth_cm >= o.size_cm) {
+    return InvalidArgumentError(
+        "depth: must be >= 0 cm and smaller than the frame size");
+  }
+  if (!(o.crop_fraction > 0) || o.crop_fraction > 12.0 / 18.0) {
+    return InvalidArgumentError(
+        "crop_fraction: must lie in (0, 2/3] (the frame's cut-out)");
+  }
+  if (o.full_resolution < 0 || o.full_resolution > 8192) {
+    return InvalidArgumentError("full_resolution: must be 0 (auto) or 1..8192");
+  }
+  if (!(o.max_reprojection_px > 0) || !(o.max_blur_px > 0)) {
+    return InvalidArgumentError(
+        "max_reprojection_px and max_blur_px must be positive");
+  }
+  if (o.min_photos < 1 || o.min_tags < 4 || o.min_tags > kFrameTagCount) {
+    return InvalidArgumentError(
+        "min_photos must be >= 1 and min_tags in 4..16");
+  }
+  return OkStatus();
+}
+
+// RegisterPhotos without the exception wall.
+static StatusOr<RegistrationResult> RegisterPhotosUnguarded(
     const std::vector<std::string>& files, const RegistrationOptions& options) {
-  MG_RETURN_IF_ERROR(ValidateOptions(files, options));
+  MG_RETURN_IF_ERROR(ValidateRegistrationOptions(files, options));
   const double unit_cm = options.size_cm / kFrameExtentUnits;
   PlaneRegion crop;
   crop.side_cm = options.size_cm * options.crop_fraction;
@@ -282,6 +284,12 @@ StatusOr<RegistrationResult> RegisterPhotos(
   cam.k2 = camera.distortion.at<double>(1);
   result.report_json = RegistrationReportJson(result, options);
   return result;
+}
+
+StatusOr<RegistrationResult> RegisterPhotos(
+    const std::vector<std::string>& files, const RegistrationOptions& options) {
+  return CatchAll("register",
+                  [&] { return RegisterPhotosUnguarded(files, options); });
 }
 
 }  // namespace mg

@@ -53,6 +53,11 @@ struct RegistrationResult {
   std::string report_json;
 };
 
+// The option and photo-list checks RegisterPhotos starts with
+// (INVALID_ARGUMENT naming the option), for callers that check early.
+Status ValidateRegistrationOptions(const std::vector<std::string>& files,
+                                   const RegistrationOptions& options);
+
 // Errors: unreadable, corrupt or HEIC files (INVALID_ARGUMENT / NOT_FOUND,
 // naming the file), bad options (INVALID_ARGUMENT), fewer than min_photos
 // usable photos (FAILED_PRECONDITION listing every photo's reason).
