@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <future>
+#include <memory>
+#include <thread>
 
 namespace mg::server {
 namespace {
@@ -51,19 +54,26 @@ TEST(EventHub, LateSubscriberGetsHistoryThenLive) {
 }
 
 TEST(EventHub, SlowWatcherDropsProgressButNeverBlocks) {
-  EventHub hub;
+  // Shared with the publishing thread, which outlives a failed wait.
+  auto owner = std::make_shared<EventHub>();
+  EventHub& hub = *owner;
   auto stalled = hub.Subscribe("j");  // unknown yet: nothing to watch
   EXPECT_EQ(stalled, nullptr);
   hub.Publish("j", State(pb::RUNNING));
   stalled = hub.Subscribe("j");
-  const int kEvents = 50'000;  // far over any queue bound
-  auto t0 = std::chrono::steady_clock::now();
-  for (int i = 1; i <= kEvents; ++i) hub.Publish("j", Progress(i));
-  hub.Publish("j", State(pb::CANCELLED));
-  double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-          .count();
-  EXPECT_LT(seconds, 5.0);  // a blocked publisher would never return
+  constexpr int kEvents = 50'000;  // far over any queue bound
+  // A publisher blocked on the full queue never finishes; the bound is a
+  // hang detector, far above any loaded machine's time for the loop.
+  auto published = std::make_shared<std::promise<void>>();
+  auto done = published->get_future();
+  std::thread([owner, published] {
+    EventHub& hub = *owner;
+    for (int i = 1; i <= kEvents; ++i) hub.Publish("j", Progress(i));
+    hub.Publish("j", State(pb::CANCELLED));
+    published->set_value();
+  }).detach();
+  ASSERT_EQ(done.wait_for(std::chrono::seconds(120)), std::future_status::ready)
+      << "Publish blocked on a subscriber that never reads";
   pb::JobEvent e, last;
   int received = 0;
   while (stalled->Next(&e, std::chrono::milliseconds(10)) ==
