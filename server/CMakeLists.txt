@@ -1,6 +1,8 @@
 # mg_service: everything of mgserver but main (tests link it); mgserver.
 find_package(OpenSSL REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+find_package(prometheus-cpp CONFIG REQUIRED COMPONENTS core)
 
 file(GLOB_RECURSE MG_SERVICE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
@@ -10,9 +12,9 @@ add_library(mg_service STATIC ${MG_SERVICE_SOURCES})
 # precompiled header the test binaries reuse; so they link privately (link
 # only for consumers) and the generated headers' folder is exported by hand.
 # No PCH here for the same reason (most of these files never see LibTorch).
-target_link_libraries(mg_service PUBLIC mg_io
+target_link_libraries(mg_service PUBLIC mg_io prometheus-cpp::core
                       PRIVATE mg_proto gRPC::grpc++ gRPC::grpc++_reflection
-                      SQLite::SQLite3 OpenSSL::Crypto PkgConfig::HTTPLIB
+                      SQLite::SQLite3 PkgConfig::LIBPQ OpenSSL::Crypto PkgConfig::HTTPLIB
                       CLI11::CLI11 spdlog::spdlog)
 target_include_directories(mg_service PUBLIC ${CMAKE_BINARY_DIR}/proto)
 # httplib's classes change layout with these; users of httplib.h need them.

@@ -2,66 +2,119 @@
 
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
-#include <spdlog/spdlog.h>
 
-#include <cstdio>
 #include <memory>
+#include <string_view>
+
+#include "server/util/json_escape.h"
 
 namespace mg::server {
 
 namespace {
 
+thread_local LogFields current_fields;
+
+void Append(std::string_view text, spdlog::memory_buf_t& dest) {
+  dest.append(text.data(), text.data() + text.size());
+}
+
 // %* : the message escaped for a JSON string.
-class JsonEscapedMessage : public spdlog::custom_flag_formatter {
+class JsonMessage : public spdlog::custom_flag_formatter {
  public:
   void format(const spdlog::details::log_msg& msg, const std::tm&,
               spdlog::memory_buf_t& dest) override {
-    for (char c : msg.payload) {
-      switch (c) {
-        case '"':
-          dest.append(std::string_view("\\\""));
-          break;
-        case '\\':
-          dest.append(std::string_view("\\\\"));
-          break;
-        case '\n':
-          dest.append(std::string_view("\\n"));
-          break;
-        case '\r':
-          dest.append(std::string_view("\\r"));
-          break;
-        case '\t':
-          dest.append(std::string_view("\\t"));
-          break;
-        default:
-          if (static_cast<unsigned char>(c) < 0x20) {
-            char buf[8];
-            std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-            dest.append(std::string_view(buf));
-          } else {
-            dest.push_back(c);
-          }
-      }
-    }
+    Append(
+        JsonEscaped(std::string_view(msg.payload.data(), msg.payload.size())),
+        dest);
   }
   std::unique_ptr<custom_flag_formatter> clone() const override {
-    return std::make_unique<JsonEscapedMessage>();
+    return std::make_unique<JsonMessage>();
   }
 };
 
+template <typename Visit>
+void ForEachField(const LogFields& f, Visit&& visit) {
+  const std::pair<const char*, const std::string*> named[] = {
+      {"job_id", &f.job_id},
+      {"tenant", &f.tenant},
+      {"method", &f.method},
+      {"rpc", &f.rpc},
+      {"code", &f.code}};
+  for (const auto& [key, value] : named) {
+    if (!value->empty()) visit(key, *value);
+  }
+}
+
+// %& : the fields as JSON members, each after a comma.
+class JsonFields : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg&, const std::tm&,
+              spdlog::memory_buf_t& dest) override {
+    ForEachField(current_fields, [&](const char* key, const std::string& v) {
+      Append(",\"", dest);
+      Append(key, dest);
+      Append("\":\"", dest);
+      Append(JsonEscaped(v), dest);
+      Append("\"", dest);
+    });
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<JsonFields>();
+  }
+};
+
+// %& : the fields as key=value words, each followed by a space; values are
+// escaped as in JSON so a client's text cannot start a fake log line.
+class TextFields : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg&, const std::tm&,
+              spdlog::memory_buf_t& dest) override {
+    ForEachField(current_fields, [&](const char* key, const std::string& v) {
+      Append(key, dest);
+      Append("=", dest);
+      Append(JsonEscaped(v), dest);
+      Append(" ", dest);
+    });
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<TextFields>();
+  }
+};
+
+void Merge(const LogFields& from, LogFields* into) {
+  for (auto [src, dst] : {std::pair{&from.job_id, &into->job_id},
+                          {&from.tenant, &into->tenant},
+                          {&from.method, &into->method},
+                          {&from.rpc, &into->rpc},
+                          {&from.code, &into->code}}) {
+    if (!src->empty()) *dst = *src;
+  }
+}
+
 }  // namespace
 
+ScopedLogFields::ScopedLogFields(const LogFields& fields)
+    : saved_(current_fields) {
+  Merge(fields, &current_fields);
+}
+
+ScopedLogFields::~ScopedLogFields() { current_fields = saved_; }
+
+const LogFields& CurrentLogFields() { return current_fields; }
+
 void SetupLogging(bool json) {
-  auto logger = spdlog::stderr_color_mt("mgserver");
+  auto logger = spdlog::get("mgserver");
+  if (!logger) logger = spdlog::stderr_color_mt("mgserver");
   spdlog::set_default_logger(logger);
+  auto formatter = std::make_unique<spdlog::pattern_formatter>();
   if (json) {
-    auto formatter = std::make_unique<spdlog::pattern_formatter>();
-    formatter->add_flag<JsonEscapedMessage>('*').set_pattern(
-        R"({"time":"%Y-%m-%dT%H:%M:%S.%e%z","level":"%l","thread":%t,"msg":"%*"})");
-    spdlog::set_formatter(std::move(formatter));
+    formatter->add_flag<JsonMessage>('*').add_flag<JsonFields>('&').set_pattern(
+        R"({"time":"%Y-%m-%dT%H:%M:%S.%e%z","level":"%l","thread":%t%&,"msg":"%*"})");
   } else {
-    spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
+    formatter->add_flag<TextFields>('&').set_pattern(
+        "%Y-%m-%d %H:%M:%S.%e %^%l%$ %&%v");
   }
+  spdlog::set_formatter(std::move(formatter));
   spdlog::flush_on(spdlog::level::info);
 }
 

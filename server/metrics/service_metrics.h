@@ -1,58 +1,95 @@
-// Every metric mgserver exposes, registered at start-up so each name is
-// present in /metrics from the first scrape (labelled ones at zero).
+// Every metric mgserver exposes, on a prometheus-cpp Registry, registered at
+// start-up so each name is present in /metrics from the first scrape
+// (labelled ones at zero), plus the process_* metrics of
+// server/metrics/process_collector.h.
 #pragma once
 
-#include <string>
+#include <prometheus/counter.h>
+#include <prometheus/family.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
 
-#include "server/metrics/prometheus.h"
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "server/metrics/process_collector.h"
 
 namespace mg::server {
 
 class ServiceMetrics {
  public:
-  explicit ServiceMetrics(const std::string& version);
+  // model_hash: ServerInfo.model_hash, or "none" without a model.
+  explicit ServiceMetrics(const std::string& version,
+                          const std::string& model_hash = "none");
 
-  prom::Registry& registry() { return registry_; }
+  // The text exposition format 0.0.4 of everything, for GET /metrics.
+  std::string Exposition() const;
 
   // state: queued|running|succeeded|failed|cancelled.
-  prom::Gauge& jobs(const std::string& state) {
+  prometheus::Gauge& jobs(const std::string& state) {
     return jobs_.Add({{"state", state}});
   }
-  prom::Counter& jobs_finished(const std::string& outcome) {
+  prometheus::Counter& jobs_finished(const std::string& outcome) {
     return jobs_finished_.Add({{"outcome", outcome}});
   }
-  prom::Gauge& queue_depth() { return queue_depth_; }
-  prom::Gauge& workers() { return workers_; }
-  prom::Gauge& workers_busy() { return workers_busy_; }
-  prom::Histogram& job_duration() { return job_duration_; }
-  prom::Histogram& stage_duration(const std::string& stage);
-  prom::Counter& optimizer_iterations() { return optimizer_iterations_; }
-  prom::Histogram& optimizer_step() { return optimizer_step_; }
-  prom::Counter& nonfinite_events() { return nonfinite_events_; }
-  prom::Counter& grpc_requests(const std::string& method,
-                               const std::string& code) {
-    return grpc_requests_.Add({{"method", method}, {"code", code}});
-  }
-  prom::Counter& upload_bytes() { return upload_bytes_; }
+  prometheus::Gauge& queue_depth() { return queue_depth_; }
+  prometheus::Gauge& workers() { return workers_; }
+  // A worker took a job / finished one: mg_workers_busy and the busy time.
+  void WorkerStarted();
+  void WorkerFinished();
+  prometheus::Histogram& job_duration() { return job_duration_; }
+  prometheus::Histogram& stage_duration(const std::string& stage);
+  // method: the job's method (materialgan|perpixel).
+  prometheus::Histogram& queue_wait(const std::string& method);
+  prometheus::Histogram& job_run(const std::string& method);
+  prometheus::Counter& optimizer_iterations() { return optimizer_iterations_; }
+  prometheus::Histogram& optimizer_step() { return optimizer_step_; }
+  prometheus::Counter& nonfinite_events() { return nonfinite_events_; }
+  // One finished RPC: mg_grpc_requests_total and grpc_server_handling_seconds.
+  void ObserveRpc(const std::string& method, const std::string& code,
+                  double seconds);
+  prometheus::Counter& upload_bytes() { return upload_bytes_; }
+  prometheus::Gauge& uploads_in_flight() { return uploads_in_flight_; }
+  prometheus::Gauge& staging_bytes() { return staging_bytes_; }
   void SetJobLoss(const std::string& job_id, const std::string& term,
                   double value);
   void ClearJobLoss(const std::string& job_id);
 
  private:
-  prom::Registry registry_;
-  prom::Family<prom::Gauge>& jobs_;
-  prom::Family<prom::Counter>& jobs_finished_;
-  prom::Gauge& queue_depth_;
-  prom::Gauge& workers_;
-  prom::Gauge& workers_busy_;
-  prom::Histogram& job_duration_;
-  prom::Family<prom::Histogram>& stage_duration_;
-  prom::Counter& optimizer_iterations_;
-  prom::Histogram& optimizer_step_;
-  prom::Counter& nonfinite_events_;
-  prom::Family<prom::Counter>& grpc_requests_;
-  prom::Counter& upload_bytes_;
-  prom::Family<prom::Gauge>& job_loss_;
+  using Clock = std::chrono::steady_clock;
+  void AccrueBusyTimeLocked(Clock::time_point now) const;
+
+  prometheus::Registry registry_;
+  ProcessCollector process_;
+  // Families whose series come and go (mg_job_loss): their HELP and TYPE
+  // are written even while they have none.
+  std::vector<std::pair<std::string, std::string>> sparse_families_;
+  prometheus::Family<prometheus::Gauge>& jobs_;
+  prometheus::Family<prometheus::Counter>& jobs_finished_;
+  prometheus::Gauge& queue_depth_;
+  prometheus::Gauge& workers_;
+  prometheus::Gauge& workers_busy_;
+  prometheus::Counter& worker_busy_seconds_;
+  prometheus::Histogram& job_duration_;
+  prometheus::Family<prometheus::Histogram>& stage_duration_;
+  prometheus::Family<prometheus::Histogram>& queue_wait_;
+  prometheus::Family<prometheus::Histogram>& job_run_;
+  prometheus::Counter& optimizer_iterations_;
+  prometheus::Histogram& optimizer_step_;
+  prometheus::Counter& nonfinite_events_;
+  prometheus::Family<prometheus::Counter>& grpc_requests_;
+  prometheus::Family<prometheus::Histogram>& grpc_handling_;
+  prometheus::Counter& upload_bytes_;
+  prometheus::Gauge& uploads_in_flight_;
+  prometheus::Gauge& staging_bytes_;
+  prometheus::Family<prometheus::Gauge>& job_loss_;
+
+  mutable std::mutex busy_mu_;
+  mutable Clock::time_point busy_since_ = Clock::now();
+  int busy_ = 0;
 };
 
 }  // namespace mg::server

@@ -21,7 +21,7 @@ CommandResult CheckLive(const std::string& exposition) {
 TEST(JobLossMetric, RunningJobsSeriesHaveTheContractsLabels) {
   server::ServiceMetrics metrics("test");
   metrics.SetJobLoss("0123456789abcdef", "total", 0.25);
-  const std::string text = metrics.registry().Serialize();
+  const std::string text = metrics.Exposition();
   EXPECT_NE(
       text.find("mg_job_loss{job_id=\"0123456789abcdef\",term=\"total\"} 0.25"),
       std::string::npos)
@@ -30,7 +30,7 @@ TEST(JobLossMetric, RunningJobsSeriesHaveTheContractsLabels) {
   EXPECT_EQ(live.exit_code, 0) << live.output;
 
   metrics.ClearJobLoss("0123456789abcdef");
-  EXPECT_EQ(metrics.registry().Serialize().find("0123456789abcdef"),
+  EXPECT_EQ(metrics.Exposition().find("0123456789abcdef"),
             std::string::npos);
 }
 
@@ -38,7 +38,7 @@ TEST(JobLossMetric, RunningJobsSeriesHaveTheContractsLabels) {
 TEST(JobLossMetric, LiveCheckRejectsAJobLabel) {
   server::ServiceMetrics metrics("test");
   const CommandResult live =
-      CheckLive(metrics.registry().Serialize() +
+      CheckLive(metrics.Exposition() +
                 "mg_job_loss{job=\"x\",term=\"total\"} 1\n");
   EXPECT_EQ(live.exit_code, 1) << live.output;
   EXPECT_NE(live.output.find("mg_job_loss has labels ['job', 'term']"),

@@ -1,0 +1,18 @@
+// The standard process_* metrics of a Prometheus client (CPU time, memory,
+// file descriptors, start time), read from /proc/self at each scrape, and
+// mg_memory_limit_bytes, the cgroup's memory limit they are measured against.
+#pragma once
+
+#include <prometheus/collectable.h>
+#include <prometheus/metric_family.h>
+
+#include <vector>
+
+namespace mg::server {
+
+class ProcessCollector : public prometheus::Collectable {
+ public:
+  std::vector<prometheus::MetricFamily> Collect() const override;
+};
+
+}  // namespace mg::server
