@@ -25,6 +25,8 @@ spec:
         prometheus.io/path: /metrics
     spec:
       terminationGracePeriodSeconds: 120
+      # mgserver never talks to the Kubernetes API: no token in the pod.
+      automountServiceAccountToken: false
       securityContext:
         runAsNonRoot: true
         runAsUser: 10001
@@ -34,7 +36,8 @@ spec:
           type: RuntimeDefault
       containers:
         - name: mgserver
-          image: mgserve:latest
+          # The tag (never latest) comes from kustomization.yaml's images:.
+          image: mgserve
           imagePullPolicy: IfNotPresent
           # Appended to the image's entry point (mgserver --listen 0.0.0.0:50051
           # --metrics-listen 0.0.0.0:9464 --data /data --model /models).
@@ -66,10 +69,13 @@ spec:
             periodSeconds: 10
             timeoutSeconds: 3
             failureThreshold: 3
+          # Memory request = limit: the allocator keeps its peak, so a pod
+          # scheduled on its request alone would later be OOM-killed or evict
+          # its neighbours.
           resources:
             requests:
               cpu: "4"
-              memory: 4Gi
+              memory: 8Gi
             limits:
               cpu: "4"
               memory: 8Gi

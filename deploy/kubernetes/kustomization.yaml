@@ -12,3 +12,11 @@ resources:
   - pvc-models.yaml
   - deployment.yaml
   - service.yaml
+  - pdb.yaml
+  - networkpolicy.yaml
+# The image deployment.yaml runs: pin a release tag (or a digest), never
+# latest, so every pod of a rollout runs the same build.
+images:
+  - name: mgserve
+    newName: mgserve
+    newTag: "0.1.0"

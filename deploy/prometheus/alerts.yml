@@ -60,3 +60,51 @@ groups:
         annotations:
           summary: "mgserve {{ $labels.instance }} hit non-finite optimiser values"
           description: "{{ $value }} non-finite events (NaN or Inf losses or gradients) in the last 15 minutes."
+
+      # Latency SLO of the calls a client waits on (watches, uploads and
+      # downloads stream for minutes and are left out): p99 under 1 s.
+      - alert: MgServeRpcLatencySlo
+        expr: |
+          histogram_quantile(0.99,
+            sum by (instance, le) (rate(grpc_server_handling_seconds_bucket{grpc_method=~"GetJob|ListJobs|CancelJob|DeleteJob|GetServerInfo"}[5m]))
+          ) > 1
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "mgserve {{ $labels.instance }} answers slowly"
+          description: "The 99th percentile of unary gRPC calls on {{ $labels.instance }} has been above 1 s for 10 minutes."
+
+      # Jobs wait for a worker longer than half an hour (p90): the queue
+      # grows faster than the workers drain it.
+      - alert: MgServeQueueWaitHigh
+        expr: |
+          histogram_quantile(0.9,
+            sum by (instance, le) (rate(mg_queue_wait_seconds_bucket[30m]))
+          ) > 1800
+        for: 15m
+        labels:
+          severity: warning
+        annotations:
+          summary: "mgserve {{ $labels.instance }} jobs wait long for a worker"
+          description: "90 % of the jobs started on {{ $labels.instance }} in the last 30 minutes waited more than 30 minutes; add workers or replicas."
+
+      # The resident size near the cgroup limit: the next large job may be
+      # OOM-killed (mg_memory_limit_bytes is 0 without a limit).
+      - alert: MgServeMemoryNearLimit
+        expr: max by (instance) (process_resident_memory_bytes / (mg_memory_limit_bytes > 0)) > 0.9
+        for: 5m
+        labels:
+          severity: critical
+        annotations:
+          summary: "mgserve {{ $labels.instance }} is near its memory limit"
+          description: "{{ $labels.instance }} has used more than 90 % of its memory limit for 5 minutes."
+
+      - alert: MgServeFileDescriptorsNearLimit
+        expr: max by (instance) (process_open_fds / process_max_fds) > 0.8
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "mgserve {{ $labels.instance }} is running out of file descriptors"
+          description: "{{ $labels.instance }} has had more than 80 % of its file descriptors open for 10 minutes."

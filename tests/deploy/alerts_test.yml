@@ -128,3 +128,121 @@ tests:
       - eval_time: 21m
         alertname: MgServeNonFiniteEvents
         exp_alerts: []
+
+  # Unary calls slower than 1 s on one instance (all in the 2.5 s bucket),
+  # fast on the other; watches are slow by nature and do not count.
+  - interval: 1m
+    input_series:
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="0.1"}'
+        values: '0x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="1"}'
+        values: '0x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="2.5"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="+Inf"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="0.1"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="1"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="2.5"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="+Inf"}'
+        values: '0+60x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="WatchJob", grpc_code="OK", le="2.5"}'
+        values: '0x30'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="WatchJob", grpc_code="OK", le="+Inf"}'
+        values: '0+60x30'
+    alert_rule_test:
+      - eval_time: 8m
+        alertname: MgServeRpcLatencySlo
+        exp_alerts: []
+      - eval_time: 15m
+        alertname: MgServeRpcLatencySlo
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: slow:9464
+            exp_annotations:
+              summary: "mgserve slow:9464 answers slowly"
+              description: "The 99th percentile of unary gRPC calls on slow:9464 has been above 1 s for 10 minutes."
+
+  # Jobs waiting 30-60 minutes on one instance, under a minute on the other.
+  - interval: 1m
+    input_series:
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="slow:9464", method="materialgan", le="60"}'
+        values: '0x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="slow:9464", method="materialgan", le="1800"}'
+        values: '0x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="slow:9464", method="materialgan", le="3600"}'
+        values: '0+1x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="slow:9464", method="materialgan", le="+Inf"}'
+        values: '0+1x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="ok:9464", method="materialgan", le="60"}'
+        values: '0+1x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="ok:9464", method="materialgan", le="1800"}'
+        values: '0+1x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="ok:9464", method="materialgan", le="3600"}'
+        values: '0+1x40'
+      - series: 'mg_queue_wait_seconds_bucket{job="mgserve", instance="ok:9464", method="materialgan", le="+Inf"}'
+        values: '0+1x40'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: MgServeQueueWaitHigh
+        exp_alerts: []
+      - eval_time: 25m
+        alertname: MgServeQueueWaitHigh
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: slow:9464
+            exp_annotations:
+              summary: "mgserve slow:9464 jobs wait long for a worker"
+              description: "90 % of the jobs started on slow:9464 in the last 30 minutes waited more than 30 minutes; add workers or replicas."
+
+  # 95 % of the limit on one instance, 30 % on another, and a third with
+  # no limit (0) however much it holds.
+  - interval: 1m
+    input_series:
+      - series: 'process_resident_memory_bytes{job="mgserve", instance="full:9464"}'
+        values: '950000000x10'
+      - series: 'mg_memory_limit_bytes{job="mgserve", instance="full:9464"}'
+        values: '1000000000x10'
+      - series: 'process_resident_memory_bytes{job="mgserve", instance="ok:9464"}'
+        values: '300000000x10'
+      - series: 'mg_memory_limit_bytes{job="mgserve", instance="ok:9464"}'
+        values: '1000000000x10'
+      - series: 'process_resident_memory_bytes{job="mgserve", instance="unlimited:9464"}'
+        values: '90000000000x10'
+      - series: 'mg_memory_limit_bytes{job="mgserve", instance="unlimited:9464"}'
+        values: '0x10'
+      - series: 'process_open_fds{job="mgserve", instance="full:9464"}'
+        values: '900x15'
+      - series: 'process_max_fds{job="mgserve", instance="full:9464"}'
+        values: '1024x15'
+      - series: 'process_open_fds{job="mgserve", instance="ok:9464"}'
+        values: '40x15'
+      - series: 'process_max_fds{job="mgserve", instance="ok:9464"}'
+        values: '1024x15'
+    alert_rule_test:
+      - eval_time: 3m
+        alertname: MgServeMemoryNearLimit
+        exp_alerts: []
+      - eval_time: 7m
+        alertname: MgServeMemoryNearLimit
+        exp_alerts:
+          - exp_labels:
+              severity: critical
+              instance: full:9464
+            exp_annotations:
+              summary: "mgserve full:9464 is near its memory limit"
+              description: "full:9464 has used more than 90 % of its memory limit for 5 minutes."
+      - eval_time: 12m
+        alertname: MgServeFileDescriptorsNearLimit
+        exp_alerts:
+          - exp_labels:
+              severity: warning
+              instance: full:9464
+            exp_annotations:
+              summary: "mgserve full:9464 is running out of file descriptors"
+              description: "full:9464 has had more than 80 % of its file descriptors open for 10 minutes."

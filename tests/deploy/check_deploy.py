@@ -3,8 +3,9 @@
 
   check_deploy.py SOURCE_DIR CHECK [ARGS...]
 
-CHECK is one of: dockerfile, kubernetes, compose, promql, live METRICS_FILE,
-runtime-packages BINARY... Prints one line per problem and exits 1 if any.
+CHECK is one of: dockerfile, kubernetes, compose, promql, conventions,
+live METRICS_FILE, runtime-packages BINARY... Prints one line per problem
+and exits 1 if any.
 The contract (flags, ports, paths, metrics) is tests/deploy/contract.json.
 Run by tests/deploy/*_test.cc; no Docker engine or cluster is needed.
 """
@@ -322,7 +323,16 @@ def check_kubernetes():
 
     configmaps, secrets, claims = named("ConfigMap"), named("Secret"), named("PersistentVolumeClaim")
     services = named("Service")
-    workloads = [(f, d) for f, d in objects if d.get("kind") in ("Deployment", "StatefulSet")]
+    every_workload = [(f, d) for f, d in objects if d.get("kind") in ("Deployment", "StatefulSet")]
+
+    def runs_mgserver(workload):
+        images = [c.get("image", "") for c in workload["spec"]["template"]["spec"]["containers"]]
+        return any(i.split(":")[0].split("/")[-1] == "mgserve" for i in images)
+
+    # Other workloads (the scale-out's PostgreSQL) only need matching labels.
+    workloads = [(f, d) for f, d in every_workload if runs_mgserver(d)]
+    other_labels = [d["spec"]["template"]["metadata"].get("labels", {})
+                    for _, d in every_workload if not runs_mgserver(d)]
     expect(any(d["kind"] == "Deployment" for _, d in workloads), "deploy/kubernetes: no Deployment")
     for file, d in objects:
         expect(d.get("apiVersion") and d.get("metadata", {}).get("name"),
@@ -391,8 +401,31 @@ def check_kubernetes():
             mount = mounts.get(mount_path)
             return (mount, volumes.get(mount["name"])) if mount else (None, None)
 
+        env = {e["name"]: e for e in container.get("env", [])}
+        config_text = "\n".join(  # every mounted ConfigMap's text
+            v for m in container.get("volumeMounts", [])
+            for v in configmaps.get(volumes.get(m["name"], {}).get("configMap", {}).get("name"),
+                                    {}).get("data", {}).values())
+        shared_store = "MG_STORE" in env or re.search(r"^\s*store\s*=\s*postgres", config_text, re.M)
         mount, volume = volume_at("/data")
-        if expect(volume, f"{where}: nothing mounted at /data"):
+        if shared_store and expect(volume, f"{where}: nothing mounted at /data"):
+            # Replicas on one PostgreSQL store share the job files.
+            claim = claims.get(volume.get("persistentVolumeClaim", {}).get("claimName"))
+            if expect(claim, f"{where}: /data is not a PersistentVolumeClaim defined here"):
+                expect(claim["spec"]["accessModes"] == ["ReadWriteMany"],
+                       f"{where}: replicas of a shared store need a ReadWriteMany /data")
+            store = env.get("MG_STORE", {})
+            expect("value" not in store,
+                   f"{where}: MG_STORE holds a password: take it from a Secret (valueFrom)")
+            expect("MG_REPLICA" in env, f"{where}: MG_REPLICA (the pod name) names each replica")
+            selects = lambda o: (o["spec"].get("selector", {}).get("matchLabels", {}).items()
+                                 <= labels.items())
+            expect(any(selects(b) for b in named("PodDisruptionBudget").values()),
+                   f"{where}: no PodDisruptionBudget for the replicas")
+            scalers = list(named("ScaledObject").values()) + list(named("HorizontalPodAutoscaler").values())
+            expect(any(o["spec"]["scaleTargetRef"]["name"] == workload["metadata"]["name"]
+                       for o in scalers), f"{where}: no ScaledObject or HorizontalPodAutoscaler")
+        elif expect(volume, f"{where}: nothing mounted at /data"):
             expect(not mount.get("readOnly"), f"{where}: /data must be writable")
             claim = volume.get("claimTemplate") or claims.get(
                 volume.get("persistentVolumeClaim", {}).get("claimName"))
@@ -462,6 +495,8 @@ def check_kubernetes():
                    f"{where}: serviceName must name a headless Service")
     for name, service in services.items():
         selector = service["spec"].get("selector", {})
+        if any(selector.items() <= labels.items() for labels in other_labels):
+            continue  # e.g. the scale-out's PostgreSQL
         expect(any(selector.items() <= labels.items() for labels in pod_labels),
                f"Service {name}: selector matches no workload")
         numbers = {p["name"]: p["port"] for p in service["spec"]["ports"]}
@@ -750,6 +785,94 @@ CONTRACT_STATES = {"queued", "running", "succeeded", "failed", "cancelled"}
 CONTRACT_OUTCOMES = {"succeeded", "failed", "cancelled"}
 
 
+# ------------------------------------------------------------ conventions
+def check_conventions():
+    """Deployment conventions (docs/deploy.md): the single-replica manifests
+    (deploy/kubernetes, not scale-out/) and the compose services without a
+    profile."""
+    folder = path("deploy/kubernetes")
+    kustomization = load_yaml_all(os.path.join(folder, "kustomization.yaml"))[0]
+    objects = [d for resource in kustomization.get("resources", [])
+               for d in load_yaml_all(os.path.join(folder, resource))]
+
+    def kind(name):
+        return [d for d in objects if d.get("kind") == name]
+
+    images = {i["name"]: i for i in kustomization.get("images", [])}
+    workloads = kind("Deployment") + kind("StatefulSet")
+    for workload in workloads:
+        where = f"{workload['kind']} {workload['metadata']['name']}"
+        labels = workload["spec"]["template"]["metadata"].get("labels", {})
+        pod = workload["spec"]["template"]["spec"]
+        expect(pod.get("automountServiceAccountToken") is False,
+               f"{where}: automountServiceAccountToken must be false")
+        for container in pod["containers"]:
+            name, _, tag = container["image"].partition(":")
+            expect(not tag, f"{where}: image {container['image']} carries a tag; "
+                   "set it through kustomization.yaml images:")
+            pinned = images.get(name, {})
+            expect(pinned.get("digest") or pinned.get("newTag") not in (None, "", "latest"),
+                   f"kustomization.yaml: images: must pin {name} to a tag other than latest")
+            resources = container.get("resources", {})
+            request = resources.get("requests", {}).get("memory")
+            limit = resources.get("limits", {}).get("memory")
+            expect(request and request == limit,
+                   f"{where}: memory request {request} must equal the limit {limit}")
+
+        def selects(o):
+            return o["spec"].get("podSelector", o["spec"].get("selector", {})).get(
+                "matchLabels", {}).items() <= labels.items()
+
+        budgets = [b for b in kind("PodDisruptionBudget") if selects(b)]
+        expect(len(budgets) == 1 and budgets[0]["spec"].get("maxUnavailable") == 1,
+               f"{where}: needs one PodDisruptionBudget with maxUnavailable: 1")
+        policies = [p for p in kind("NetworkPolicy") if selects(p)]
+        if not expect(len(policies) == 1, f"{where}: needs one NetworkPolicy"):
+            continue
+        policy = policies[0]["spec"]
+        expect("Ingress" in policy.get("policyTypes", []), f"{where}: NetworkPolicy without Ingress")
+        open_ports, prometheus_ports = set(), set()
+        for rule in policy.get("ingress", []):
+            ports = {p.get("port") for p in rule.get("ports", [])}
+            expect(ports, f"{where}: a NetworkPolicy rule opens every port")
+            sources = rule.get("from")
+            if not sources:
+                open_ports |= ports
+            elif all(s.get("podSelector", {}).get("matchLabels", {}).get(
+                    "app.kubernetes.io/name") == "prometheus" for s in sources):
+                prometheus_ports |= ports
+            else:
+                fail(f"{where}: NetworkPolicy admits sources other than Prometheus: {sources}")
+        expect(open_ports == {GRPC_PORT},
+               f"{where}: NetworkPolicy opens {sorted(open_ports)} to everyone, expected only {GRPC_PORT}")
+        expect(prometheus_ports == {METRICS_PORT},
+               f"{where}: NetworkPolicy must let Prometheus reach {METRICS_PORT}")
+
+    services = load_yaml_all(path("deploy/compose.yaml"))[0].get("services", {})
+    default = {n: s for n, s in services.items() if not s.get("profiles")}
+    for name, service in default.items():
+        where = f"compose.yaml {name}"
+        limits = service.get("deploy", {}).get("resources", {}).get("limits", {})
+        expect(limits.get("cpus") and limits.get("memory"), f"{where}: no cpus and memory limits")
+        expect(service.get("cap_drop") == ["ALL"], f"{where}: cap_drop must be [ALL]")
+        expect(any(str(o).replace("=", ":") in ("no-new-privileges:true", "no-new-privileges")
+                   for o in service.get("security_opt", [])),
+               f"{where}: security_opt must hold no-new-privileges:true")
+        expect(service.get("healthcheck", {}).get("test"), f"{where}: no healthcheck")
+        depends = service.get("depends_on", {})
+        if isinstance(depends, list):
+            depends = {d: {} for d in depends}
+        for other, condition in depends.items():
+            expect(condition.get("condition") == "service_healthy",
+                   f"{where}: must wait for {other} to be healthy (condition: service_healthy)")
+    server_memory = default.get("mgserver", {}).get("deploy", {}).get("resources", {})
+    expect(server_memory.get("reservations", {}).get("memory") ==
+           server_memory.get("limits", {}).get("memory"),
+           "compose.yaml mgserver: memory reservation must equal the limit")
+    expect(default.get("prometheus", {}).get("depends_on"),
+           "compose.yaml prometheus: must start after mgserver is healthy")
+
+
 # --------------------------------------------------------- runtime packages
 def dependency_closure(roots):
     """Installed packages reachable from ROOTS through Depends/Pre-Depends."""
@@ -802,6 +925,7 @@ def main():
     check, rest = sys.argv[2], sys.argv[3:]
     checks = {"dockerfile": check_dockerfile, "kubernetes": check_kubernetes,
               "compose": check_compose, "promql": check_promql,
+              "conventions": check_conventions,
               "live": lambda: check_live(rest[0]),
               "runtime-packages": lambda: check_runtime_packages(rest)}
     if check not in checks:

@@ -1,0 +1,93 @@
+// The deployment conventions (check_deploy.py conventions): memory request =
+// limit, a PodDisruptionBudget, a pinned image through kustomize, no service
+// account token, a NetworkPolicy for the gRPC and metrics ports; compose
+// services with limits, no capabilities, no-new-privileges and health-gated
+// start. The repository passes; a copy with one convention broken fails,
+// naming it.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "tests/deploy/deploy_test_util.h"
+
+namespace mg::deploy_test {
+namespace {
+
+TEST(DeployConventions, RepositoryFollowsThem) {
+  const CommandResult result = Check("conventions");
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+}
+
+// Copies deploy/ and the contract, replaces `from` by `to` in FILE (relative
+// to the copy) and runs the check on the copy.
+CommandResult CheckBroken(const std::string& file, const std::string& from,
+                          const std::string& to) {
+  TempDir dir;
+  EXPECT_EQ(RunCommand({"mkdir", "-p", dir.path() + "/tests/deploy"}).exit_code,
+            0);
+  EXPECT_EQ(
+      RunCommand({"cp", "-r", SourcePath("deploy"), dir.path()}).exit_code, 0);
+  EXPECT_EQ(RunCommand({"cp", SourcePath("tests/deploy/contract.json"),
+                        dir.path() + "/tests/deploy/"})
+                .exit_code,
+            0);
+  const std::string target = dir.path() + "/" + file;
+  std::string text = ReadFile(target);
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from << " not in " << file;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  WriteFile(target, text);
+  return RunCommand({"/usr/bin/python3",
+                     SourcePath("tests/deploy/check_deploy.py"), dir.path(),
+                     "conventions"});
+}
+
+void ExpectFailure(const CommandResult& result, const std::string& message) {
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find(message), std::string::npos) << result.output;
+}
+
+TEST(DeployConventions, EachBrokenConventionIsReported) {
+  ExpectFailure(CheckBroken("deploy/kubernetes/deployment.yaml",
+                            "      automountServiceAccountToken: false\n", ""),
+                "automountServiceAccountToken must be false");
+  ExpectFailure(CheckBroken("deploy/kubernetes/deployment.yaml",
+                            "          image: mgserve\n",
+                            "          image: mgserve:latest\n"),
+                "carries a tag");
+  ExpectFailure(CheckBroken("deploy/kubernetes/kustomization.yaml",
+                            "newTag: \"0.1.0\"", "newTag: latest"),
+                "other than latest");
+  ExpectFailure(
+      CheckBroken("deploy/kubernetes/deployment.yaml",
+                  "              cpu: \"4\"\n              memory: 8Gi",
+                  "              cpu: \"4\"\n              memory: 4Gi"),
+      "must equal the limit");
+  ExpectFailure(CheckBroken("deploy/kubernetes/pdb.yaml", "maxUnavailable: 1",
+                            "maxUnavailable: 0"),
+                "PodDisruptionBudget with maxUnavailable: 1");
+  ExpectFailure(CheckBroken("deploy/kubernetes/networkpolicy.yaml",
+                            "          port: 50051", "          port: 9464"),
+                "opens [9464] to everyone");
+  ExpectFailure(CheckBroken("deploy/kubernetes/networkpolicy.yaml",
+                            "app.kubernetes.io/name: prometheus",
+                            "app.kubernetes.io/name: anyone"),
+                "sources other than Prometheus");
+  ExpectFailure(
+      CheckBroken("deploy/compose.yaml",
+                  "      mgserver:\n        condition: service_healthy",
+                  "      mgserver:\n        condition: service_started"),
+      "must wait for mgserver to be healthy");
+  ExpectFailure(CheckBroken("deploy/compose.yaml", "    cap_drop: [ALL]\n", ""),
+                "cap_drop must be [ALL]");
+  ExpectFailure(
+      CheckBroken("deploy/compose.yaml",
+                  "    security_opt: [\"no-new-privileges:true\"]\n", ""),
+      "no-new-privileges");
+  ExpectFailure(
+      CheckBroken("deploy/compose.yaml", "          memory: 8g\n", ""),
+      "no cpus and memory limits");
+}
+
+}  // namespace
+}  // namespace mg::deploy_test
