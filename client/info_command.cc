@@ -1,0 +1,85 @@
+#include "client/info_command.h"
+
+#include <iostream>
+#include <sstream>
+
+#include "client/exit_codes.h"
+#include "client/output.h"
+#include "materialgan/v1/materialgan.grpc.pb.h"
+
+namespace mg::client {
+
+namespace {
+
+std::string Bytes(int64_t n) {
+  std::ostringstream s;
+  if (n >= (int64_t{1} << 30) && n % (int64_t{1} << 30) == 0) {
+    s << (n >> 30) << " GiB";
+  } else if (n >= (1 << 20) && n % (1 << 20) == 0) {
+    s << (n >> 20) << " MiB";
+  } else {
+    s << n << " bytes";
+  }
+  return s.str();
+}
+
+std::string Describe(const pb::ServerInfo& info) {
+  std::ostringstream s;
+  s << "version: " << info.version() << "\n";
+  if (!info.replica().empty()) s << "replica: " << info.replica() << "\n";
+  s << "store: " << info.store() << "\n";
+  s << "methods:";
+  for (int m : info.methods()) s << " " << pb::Method_Name(pb::Method(m));
+  s << "\ninit modes:";
+  for (int m : info.init_modes()) {
+    s << " " << pb::InitMode_Name(pb::InitMode(m));
+  }
+  s << "\n";
+  if (info.model_files().empty()) {
+    s << "model: none (per-pixel only)\n";
+  } else {
+    s << "model: " << info.model_hash() << "\n";
+    for (const pb::ModelFile& f : info.model_files()) {
+      s << "  " << f.name() << "  " << f.size() << " bytes  sha256 "
+        << f.sha256() << "\n";
+    }
+  }
+  const pb::ServerLimits& l = info.limits();
+  s << "limits:\n"
+    << "  images per job: " << l.max_images() << "\n"
+    << "  upload: " << Bytes(l.max_upload_bytes()) << " (one file at most "
+    << Bytes(l.max_file_bytes()) << ")\n"
+    << "  pixels per photo: " << l.max_pixels() << "\n"
+    << "  resolutions:";
+  for (int r : l.resolutions()) s << " " << r;
+  s << "\n  iterations: " << l.max_iterations() << "\n"
+    << "  time budget: "
+    << (l.max_time_budget_s() > 0 ? FormatSeconds(l.max_time_budget_s())
+                                  : "no limit")
+    << "\n  holdout: " << l.max_holdout() << "\n"
+    << "  turntable frames: " << l.max_turntable_frames() << "\n"
+    << "  label: " << l.max_label_bytes() << " bytes\n"
+    << "  idempotency key: " << l.max_idempotency_key_bytes() << " bytes\n";
+  if (l.max_job_memory_bytes() > 0) {
+    s << "  job memory: " << Bytes(l.max_job_memory_bytes()) << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace
+
+int Info(const Connection& c, bool json) {
+  auto stub = pb::MaterialGan::NewStub(c.channel());
+  auto ctx = c.Context(true);
+  pb::ServerInfo info;
+  grpc::Status s =
+      stub->GetServerInfo(ctx.get(), pb::GetServerInfoRequest(), &info);
+  if (!s.ok()) {
+    std::cerr << "mgclient: info: " << s.error_message() << "\n";
+    return ExitCodeFor(s);
+  }
+  std::cout << (json ? ToJsonLine(info) + "\n" : Describe(info));
+  return kExitOk;
+}
+
+}  // namespace mg::client
