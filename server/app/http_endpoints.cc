@@ -2,6 +2,8 @@
 
 #include <httplib.h>
 
+#include "core/engine/catch_all.h"
+
 namespace mg::server {
 
 HttpEndpoints::HttpEndpoints(std::function<std::string()> metrics,
@@ -31,6 +33,15 @@ Status HttpEndpoints::Start(const std::string& listen) {
     return InvalidArgumentError("--metrics-listen port is not a number: " +
                                 listen);
   }
+  // The HTTP handlers' wall: a throwing handler answers 500 with the
+  // message instead of ending the process.
+  http_->set_exception_handler([](const httplib::Request&,
+                                  httplib::Response& res,
+                                  std::exception_ptr caught) {
+    res.status = 500;
+    res.set_content(StatusFromException("http", caught).ToString() + "\n",
+                    "text/plain");
+  });
   http_->Get(
       "/metrics", [this](const httplib::Request&, httplib::Response& res) {
         res.set_content(metrics_(), "text/plain; version=0.0.4; charset=utf-8");

@@ -66,9 +66,11 @@ void Subscription::Close() {
 
 void EventHub::Publish(const std::string& job_id, pb::JobEvent event) {
   std::vector<std::shared_ptr<Subscription>> targets;
+  std::vector<pb::JobEvent> kept;  // the history to archive at the end
   bool end = IsEnd(event);
   {
     std::lock_guard<std::mutex> lock(mu_);
+    if (archived_.count(job_id)) return;
     Stream& s = streams_[job_id];
     if (s.closed) return;  // nothing follows a terminal state
     event.set_seq(s.next_seq++);
@@ -94,18 +96,33 @@ void EventHub::Publish(const std::string& job_id, pb::JobEvent event) {
     if (end) {
       s.closed = true;
       s.watchers.clear();
+      if (archive_) {
+        for (const pb::JobEvent& e : s.history) {
+          if (e.kind() != pb::PROGRESS) kept.push_back(e);
+        }
+      }
     }
   }
   for (auto& t : targets) {
     t->Push(event);
     if (end) t->Close();
   }
+  if (sink_) sink_(job_id, event);
+  // Until the archive is on disk, late watchers read the closed stream.
+  if (end && archive_ && archive_->Write(job_id, kept).ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    streams_.erase(job_id);
+    archived_.insert(job_id);
+  }
 }
 
 std::shared_ptr<Subscription> EventHub::Subscribe(const std::string& job_id) {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::unique_lock<std::mutex> lock(mu_);
   auto it = streams_.find(job_id);
-  if (it == streams_.end()) return nullptr;
+  if (it == streams_.end()) {
+    lock.unlock();
+    return Replay(job_id);
+  }
   auto sub = std::make_shared<Subscription>();
   // History goes in unbounded: a late watcher must see all of it.
   sub->queue_.assign(it->second.history.begin(), it->second.history.end());
@@ -117,10 +134,22 @@ std::shared_ptr<Subscription> EventHub::Subscribe(const std::string& job_id) {
   return sub;
 }
 
+std::shared_ptr<Subscription> EventHub::Replay(
+    const std::string& job_id) const {
+  if (!archive_) return nullptr;
+  auto events = archive_->Read(job_id);
+  if (!events) return nullptr;
+  auto sub = std::make_shared<Subscription>();
+  sub->queue_.assign(events->begin(), events->end());
+  sub->closed_ = true;
+  return sub;
+}
+
 void EventHub::Forget(const std::string& job_id) {
   std::vector<std::shared_ptr<Subscription>> targets;
   {
     std::lock_guard<std::mutex> lock(mu_);
+    archived_.erase(job_id);
     auto it = streams_.find(job_id);
     if (it == streams_.end()) return;
     for (auto& w : it->second.watchers) {

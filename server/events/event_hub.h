@@ -6,13 +6,16 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "materialgan/v1/materialgan.pb.h"
+#include "server/events/event_archive.h"
 
 namespace mg::server {
 
@@ -49,6 +52,14 @@ class EventHub {
   std::shared_ptr<Subscription> Subscribe(const std::string& job_id);
   // Drops a job's history (deletion, retention).
   void Forget(const std::string& job_id);
+  // Also hands every published event, stamped, to `sink` (the shared
+  // store's event log, server/events/event_log.h). Set before publishing.
+  using Sink = std::function<void(const std::string&, const pb::JobEvent&)>;
+  void SetSink(Sink sink) { sink_ = std::move(sink); }
+  // With an archive, a finished job's history moves from memory to disk
+  // once its stream ends, and Subscribe replays it from there. Set before
+  // publishing.
+  void SetArchive(const EventArchive* archive) { archive_ = archive; }
 
  private:
   // History bound: every non-PROGRESS event plus the newest PROGRESS ones.
@@ -59,8 +70,14 @@ class EventHub {
     int64_t next_seq = 1;
     bool closed = false;
   };
+  // A closed subscription with the archived history; null without one.
+  std::shared_ptr<Subscription> Replay(const std::string& job_id) const;
+
   mutable std::mutex mu_;
   std::map<std::string, Stream> streams_;
+  Sink sink_;
+  const EventArchive* archive_ = nullptr;
+  std::set<std::string> archived_;  // ended and evicted: nothing follows
 };
 
 bool IsTerminal(pb::JobState state);

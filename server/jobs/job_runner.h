@@ -20,16 +20,29 @@ struct JobRunResult {
 class JobRunner {
  public:
   // `model` may be null (per-pixel jobs only); it outlives the runner.
-  JobRunner(std::string data_dir, const Model* model)
-      : data_dir_(std::move(data_dir)), model_(model) {}
+  // The job's progress mark (progress_mark.h) is written after decoding and
+  // then every `checkpoint_seconds` of optimisation.
+  JobRunner(std::string data_dir, const Model* model,
+            double checkpoint_seconds = 2)
+      : data_dir_(std::move(data_dir)),
+        model_(model),
+        checkpoint_seconds_(checkpoint_seconds) {}
 
-  // Writes DATA/jobs/<id>/output atomically. CANCELLED when `cancel` fired.
+  // Writes DATA/jobs/<id>/output atomically and durably. CANCELLED when
+  // `cancel` fired. Never throws: what the pipeline throws comes back as
+  // INTERNAL or RESOURCE_EXHAUSTED (core/engine/catch_all.h).
   StatusOr<JobRunResult> Run(const JobRecord& record, ProgressSink* progress,
                              CancelToken* cancel) const;
+  const Model* model() const { return model_; }
 
  private:
+  StatusOr<JobRunResult> RunUnguarded(const JobRecord& record,
+                                      ProgressSink* progress,
+                                      CancelToken* cancel) const;
+
   std::string data_dir_;
   const Model* model_;
+  double checkpoint_seconds_;
 };
 
 }  // namespace mg::server

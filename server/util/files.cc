@@ -26,6 +26,16 @@ Status SyncPath(const std::string& path) {
   return OkStatus();
 }
 
+Status SyncTree(const std::string& root) {
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    MG_RETURN_IF_ERROR(SyncPath(it->path().string()));
+  }
+  if (ec) return InternalError("cannot list " + root + ": " + ec.message());
+  return SyncPath(root);
+}
+
 Status DurableRename(const std::string& from, const std::string& to) {
   std::error_code ec;
   fs::rename(from, to, ec);

@@ -12,6 +12,8 @@ namespace mg::server {
 Status MakeDirs(const std::string& dir);
 // fsyncs a file or directory so a rename or write survives a crash.
 Status SyncPath(const std::string& path);
+// fsyncs every file and folder under `root`, then `root` itself.
+Status SyncTree(const std::string& root);
 // Renames and fsyncs the parent directory.
 Status DurableRename(const std::string& from, const std::string& to);
 // Total bytes of regular files under `path` (0 when absent).

@@ -5,9 +5,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/engine/catch_all.h"
 #include "core/engine/flash_renderer.h"
 #include "core/engine/json_writer.h"
-#include "core/engine/optim/fit_loop.h"
 #include "core/engine/optim/image_loss.h"
 #include "core/engine/optim/latent_problem.h"
 #include "core/engine/optim/pixel_maps.h"
@@ -18,47 +18,83 @@ namespace mg {
 
 namespace {
 
-// Leak under the black clamp for the project's own modes (see ImageLoss).
-constexpr double kBlackLeak = 0.01;
-
+// The runner's state: the plan, where the job's maps and starts are, and
+// the light the chosen start carries.
 struct Job {
   const Capture& fit;  // views the maps are fitted to
   const ReconstructOptions& options;
+  const ReconstructionPlan& plan;
   FitContext ctx;
   ReconstructResult result;
+  Lighting lighting;               // the fit's, with the carried light power
+  std::vector<LatentStart> carry;  // a trial's winner, for "winner"
+  torch::Tensor maps;              // [1,9,R,R] the latest stage's
 };
 
-FitSettings BaseSettings(const ReconstructOptions& o, const std::string& stage,
-                         int resolution) {
+FitSettings SettingsFor(const Job& job, const PlanStage& st) {
+  const auto& o = job.options;
   FitSettings s;
-  s.stage = stage;
-  s.resolution = resolution;
-  s.lr = o.lr;
-  s.optimizer = o.optimizer;
-  s.schedule = o.schedule;
+  s.stage = st.name;
+  s.resolution = st.resolution;
+  s.iterations = st.stop.max_steps;
+  s.adaptive = st.stop.adaptive;
+  s.min_iterations = st.stop.min_steps;
+  s.rel_tolerance = st.stop.rel_tolerance;
+  s.window = st.stop.window;
+  s.lr = st.lr;
+  s.optimizer = st.optimizer;
+  s.schedule = st.schedule;
   s.phase_steps = o.phase_steps;
   s.grad_clip = o.grad_clip;
   s.max_nonfinite_retries = o.max_nonfinite_retries;
   s.deadline_s = o.time_budget_s;
+  if (st.kind == StageKind::kMainFit) {
+    s.checkpoint_path = o.checkpoint_path;
+    s.checkpoint_every = o.checkpoint_every;
+  }
   return s;
 }
 
-// Main-run settings: a fixed count, or adaptive stopping up to the max.
-FitSettings MainSettings(const ReconstructOptions& o, const std::string& stage,
-                         int resolution) {
-  FitSettings s = BaseSettings(o, stage, resolution);
-  s.adaptive = o.iterations <= 0;
-  s.iterations = s.adaptive ? o.max_iterations : o.iterations;
-  s.min_iterations = o.min_iterations;
-  s.rel_tolerance = o.rel_tolerance;
-  s.window = o.window;
-  s.checkpoint_path = o.checkpoint_path;
-  s.checkpoint_every = o.checkpoint_every;
-  return s;
+// Planned work from stage `next` on, on top of what is done: the ETA
+// follows stages that stopped early.
+void Replan(Job& job, size_t next) {
+  auto& w = job.ctx.work;
+  for (int k = 0; k < 2; ++k) w.planned[k] = w.done[k];
+  const auto& stages = job.plan.stages;
+  for (size_t i = next; i < stages.size(); ++i)
+    w.planned[int(stages[i].variables)] +=
+        stages[i].Work(job.plan.working_resolution);
 }
 
-int MainBudget(const ReconstructOptions& o) {
-  return o.iterations > 0 ? o.iterations : o.max_iterations;
+// The stage's starts as its step events will name them.
+std::string StartLabel(const Job& job, const PlanStage& st) {
+  if (st.kind == StageKind::kPolish || st.kind == StageKind::kRefine)
+    return job.result.start;
+  std::string label;
+  for (const auto& name : st.starts) {
+    if (name == "winner") {
+      for (const auto& c : job.carry)
+        label += (label.empty() ? "" : "+") + c.name;
+    } else {
+      label += (label.empty() ? "" : "+") + name;
+    }
+  }
+  return label;
+}
+
+void Announce(Job& job, const PlanStage& st) {
+  if (!job.ctx.progress) return;
+  ProgressEvent ev;
+  ev.kind = ProgressKind::kStage;
+  ev.stage = st.name;
+  ev.start = StartLabel(job, st);
+  ev.resolution = st.resolution;
+  ev.budget = st.stop.max_steps;
+  ev.eta_seconds = job.ctx.work.RemainingSeconds();
+  ev.message = std::to_string(st.batch()) + " start(s) at " +
+               std::to_string(st.resolution) + "x" +
+               std::to_string(st.resolution);
+  job.ctx.progress->OnProgress(ev);
 }
 
 // Flat-normal prior and total variation of encoded maps [1,9,R,R] -> [1].
@@ -77,21 +113,23 @@ torch::Tensor PixelPriors(const torch::Tensor& maps, double normal_w,
   return (prior + smooth_w * (dx + dy)).view({1});
 }
 
-// Per-pixel fit of `init` [1,9,R,R] against `targets` [N,3,R,R].
-StatusOr<torch::Tensor> FitPixels(Job& job, const torch::Tensor& init,
+// Per-pixel fit of `init` [1,9,R,R] against `targets` [N,3,R,R] under the
+// job's (carried) light.
+StatusOr<torch::Tensor> FitPixels(Job& job, const PlanStage& st,
+                                  const torch::Tensor& init,
                                   const torch::Tensor& targets,
-                                  const FitSettings& settings,
-                                  PixelParam param) {
+                                  FitOutcome* outcome) {
   const int64_t res = init.size(-1);
-  FlashRenderer renderer(job.fit.lighting, res, init.options());
+  FlashRenderer renderer(job.lighting, res, init.options());
   ImageLossOptions lo;
-  lo.black_leak = param == PixelParam::kBounded ? kBlackLeak : 0;
+  lo.black_leak = st.loss.black_leak;
   ImageLoss loss(targets, nullptr, lo);
-  PixelMaps pixels(init, param);
+  PixelMaps pixels(init, st.pixel_param);
   FitProblem problem;
   problem.groups.push_back({"pixels", {pixels.variable()}, {Phase::kPixels}});
   problem.single_phase = Phase::kPixels;
-  const bool priors = param == PixelParam::kBounded;
+  problem.work = WorkKind::kPixels;
+  const bool priors = st.loss.pixel_priors;
   const double normal_w = job.options.pixel_normal_prior;
   const double smooth_w = job.options.pixel_smoothness;
   problem.evaluate = [&](Phase phase) {
@@ -101,170 +139,157 @@ StatusOr<torch::Tensor> FitPixels(Job& job, const torch::Tensor& init,
     return t;
   };
   problem.maps = [&] { return pixels.Encoded(); };
-  MG_ASSIGN_OR_RETURN(FitOutcome out, RunFit(problem, settings, job.ctx));
-  job.result.final_mse = out.mse[0];
-  job.result.final_vgg = 0;
-  job.result.final_total = out.total[0];
-  job.result.iterations = out.iterations;
+  FitSettings s = SettingsFor(job, st);
+  s.start = job.result.start;
+  MG_ASSIGN_OR_RETURN(FitOutcome out, RunFit(problem, s, job.ctx));
+  if (outcome) *outcome = out;
   torch::NoGradGuard no_grad;
   return pixels.Encoded().detach();
 }
 
-StatusOr<torch::Tensor> RunPerPixel(Job& job, const torch::Tensor& targets) {
-  const auto& o = job.options;
-  const int64_t res = targets.size(-1);
-  auto opts = torch::TensorOptions().dtype(torch::kFloat32);
-  const bool random = o.init == InitMode::kRandom;
-  job.result.start = random ? "random" : "const";
-  auto init = random          ? PixelMaps::RandomInit(res, opts)
-              : o.public_mode ? PixelMaps::ConstInit(res, opts)
-                              : PixelMaps::BroadConstInit(res, opts);
-  FitSettings s = MainSettings(o, "optimise", static_cast<int>(res));
-  s.start = job.result.start;
-  s.lr = o.public_mode ? o.refine_lr : o.pixel_lr;
-  return FitPixels(job, init, targets, s,
-                   o.public_mode ? PixelParam::kDirect : PixelParam::kBounded);
+void KeepMainOutcome(Job& job, const FitOutcome& out, size_t best) {
+  job.result.iterations = out.iterations;
+  job.result.final_mse = out.mse[best];
+  job.result.final_vgg = out.vgg[best];
+  job.result.final_total = out.total[best];
 }
 
-// Runs `starts` as one batch; returns each start's final total loss and the
-// problem (for extracting the variables).
-struct LatentRun {
-  std::unique_ptr<LatentProblem> problem;
-  FitOutcome outcome;
+Status RunPixelMain(Job& job, const PlanStage& st,
+                    const torch::Tensor& targets) {
+  const int64_t res = st.resolution;
+  auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+  job.result.start = st.starts[0];
+  auto init = st.starts[0] == "random" ? PixelMaps::RandomInit(res, opts)
+              : st.pixel_param == PixelParam::kDirect
+                  ? PixelMaps::ConstInit(res, opts)
+                  : PixelMaps::BroadConstInit(res, opts);
+  FitOutcome out;
+  MG_ASSIGN_OR_RETURN(job.maps, FitPixels(job, st, init, targets, &out));
+  KeepMainOutcome(job, out, 0);
+  job.result.final_vgg = 0;
+  return OkStatus();
+}
+
+// The latent fit's shared pieces: renderer and loss at the generator's size.
+struct LatentScene {
+  FlashRenderer renderer;
+  ImageLoss loss;
 };
 
-StatusOr<LatentRun> RunLatent(Job& job, const Model& model,
-                              const FlashRenderer& renderer,
-                              const ImageLoss& loss,
-                              const std::vector<LatentStart>& starts,
-                              FitSettings settings) {
-  LatentRun run;
-  run.problem = std::make_unique<LatentProblem>(
-      *model.generator, renderer, loss, starts, renderer.light_power(),
-      job.options.optimize_light);
-  settings.start = run.problem->start_names();
-  MG_ASSIGN_OR_RETURN(run.outcome,
-                      RunFit(run.problem->problem(), settings, job.ctx));
-  return run;
+StatusOr<LatentStart> StartNamed(const std::string& name, Job& job,
+                                 const Model& model) {
+  if (name == "mean") return MeanStart(model);
+  if (name == "random") return RandomStart(model);
+  if (name == "specular") return SpecularStart(model, job.options.cache_dir);
+  return InternalError("plan names an unknown start '" + name + "'");
 }
 
-// Public "auto": the last trial iteration's MSE, taken before its step.
+StatusOr<std::vector<LatentStart>> StartsFor(const PlanStage& st, Job& job,
+                                             const Model& model) {
+  std::vector<LatentStart> starts;
+  for (const auto& name : st.starts) {
+    if (name == "winner") {
+      starts.insert(starts.end(), job.carry.begin(), job.carry.end());
+    } else {
+      MG_ASSIGN_OR_RETURN(LatentStart s, StartNamed(name, job, model));
+      starts.push_back(std::move(s));
+    }
+  }
+  return starts;
+}
+
+// Public "auto": the last trial step's MSE, taken before its step.
 double LastTrialMse(const std::vector<LossRecord>& history,
                     const std::string& start) {
   for (auto it = history.rbegin(); it != history.rend(); ++it)
-    if (it->stage == "trial" && it->start == start) return it->mse;
+    if (it->stage == stage::kTrial && it->start == start) return it->mse;
   return INFINITY;
 }
 
-StatusOr<torch::Tensor> RunMaterialGan(Job& job, const Model& model,
-                                       const torch::Tensor& targets) {
-  const auto& o = job.options;
-  const int res = model.generator->architecture().resolution;
-  FlashRenderer renderer(job.fit.lighting, res, torch::kFloat32);
-  ImageLossOptions lo;
-  lo.vgg_weight = o.vgg_weight;
-  lo.weights_wplus = o.vgg_layer_weights_w;
-  lo.weights_noise = o.vgg_layer_weights_n;
-  lo.black_leak = o.public_mode ? 0 : kBlackLeak;
-  lo.vgg_views = o.public_mode ? 0 : o.vgg_views;
-  ImageLoss loss(targets, model.vgg, lo);
-
-  InitMode mode = o.init;
-  const bool highlights = ShowsHighlights(targets);
-  if (mode == InitMode::kAdaptive && !highlights) mode = InitMode::kMean;
-
-  std::vector<LatentStart> starts;
-  if (mode == InitMode::kRandom) {
-    starts.push_back(RandomStart(model));
-  } else {
-    if (mode != InitMode::kSpecular) starts.push_back(MeanStart(model));
-    if (mode != InitMode::kMean) {
-      MG_ASSIGN_OR_RETURN(LatentStart spec, SpecularStart(model, o.cache_dir));
-      starts.push_back(std::move(spec));
-    }
-  }
-
-  LatentStart chosen = starts[0];
-  torch::Tensor light = renderer.light_power();
-  if (mode == InitMode::kPublic || mode == InitMode::kAdaptive) {
-    FitSettings trial = BaseSettings(o, "trial", res);
-    trial.iterations = o.trial_iterations;
-    MG_ASSIGN_OR_RETURN(LatentRun race,
-                        RunLatent(job, model, renderer, loss, starts, trial));
-    job.result.trial_iterations = race.outcome.iterations;
-    int64_t winner;
-    if (mode == InitMode::kPublic) {
-      const double dif = LastTrialMse(job.result.history, starts[0].name);
-      const double spe = LastTrialMse(job.result.history, starts[1].name);
-      winner = dif < spe ? 0 : 1;  // ties go to the specular start
-      chosen = starts[winner];     // reloaded fresh: trial results dropped
+Status RunLatentStage(Job& job, const PlanStage& st, const Model& model,
+                      LatentScene& scene) {
+  MG_ASSIGN_OR_RETURN(std::vector<LatentStart> starts,
+                      StartsFor(st, job, model));
+  LatentProblem problem(*model.generator, scene.renderer, scene.loss, starts,
+                        scene.renderer.light_power(),
+                        job.options.optimize_light);
+  FitSettings s = SettingsFor(job, st);
+  s.start = problem.start_names();
+  MG_ASSIGN_OR_RETURN(FitOutcome out, RunFit(problem.problem(), s, job.ctx));
+  size_t best = 0;
+  if (st.kind == StageKind::kTrial) {
+    job.result.trial_iterations = out.iterations;
+    if (st.winner == TrialWinner::kLastMseRestarts) {
+      // Ties go to the later (specular) start, as the public code.
+      double best_mse = INFINITY;
+      for (size_t b = 0; b < starts.size(); ++b) {
+        const double mse = LastTrialMse(job.result.history, starts[b].name);
+        if (mse <= best_mse) best_mse = mse, best = b;
+      }
+      job.carry = {starts[best]};  // reloaded fresh: trial results dropped
     } else {
-      winner = race.outcome.total[0] <= race.outcome.total[1] ? 0 : 1;
-      chosen = race.problem->Extract(winner);  // continue the winner
-      light = race.problem->LightPower(winner);
+      for (size_t b = 1; b < out.total.size(); ++b)
+        if (out.total[b] < out.total[best]) best = b;
+      job.carry = {problem.Extract(best)};  // continue where it is
     }
-    starts = {chosen};
+    return OkStatus();
   }
-  FitSettings main = MainSettings(o, "optimise", res);
-  MG_ASSIGN_OR_RETURN(LatentRun run,
-                      RunLatent(job, model, renderer, loss, starts, main));
-  int64_t best = 0;
-  for (size_t b = 1; b < run.outcome.total.size(); ++b)
-    if (run.outcome.total[b] < run.outcome.total[best]) best = b;
+  for (size_t b = 1; b < out.total.size(); ++b)
+    if (out.total[b] < out.total[best]) best = b;
   job.result.start = starts[best].name;
-  job.result.iterations = run.outcome.iterations;
-  job.result.final_mse = run.outcome.mse[best];
-  job.result.final_vgg = run.outcome.vgg[best];
-  job.result.final_total = run.outcome.total[best];
+  KeepMainOutcome(job, out, best);
+  // The winner's light (optimised or carried) renders everything after.
+  job.lighting.light_power =
+      problem.LightPower(best).to(torch::kFloat64).cpu().clone();
   torch::NoGradGuard no_grad;
-  return run.problem->Maps().narrow(0, best, 1).detach().clone();
+  job.maps = problem.Maps().narrow(0, best, 1).detach().clone();
+  return OkStatus();
 }
 
-// Refinement stage: upsample in float (8-bit quantised first in public
-// mode), then plain per-pixel Adam with MSE only, as the public stages.
-StatusOr<torch::Tensor> Refine(Job& job, const torch::Tensor& maps,
-                               int resolution) {
-  const auto& o = job.options;
-  torch::Tensor src = maps;
-  if (o.public_mode) src = (((src + 1) / 2 * 255).floor() / 255) * 2 - 1;
-  namespace F = torch::nn::functional;
-  auto up = F::interpolate(
-      src, F::InterpolateFuncOptions()
-               .size(std::vector<int64_t>{resolution, resolution})
-               .mode(torch::kBicubic)
-               .align_corners(false));
-  {
-    // Renormalise the normals' xy as the public loader does.
-    torch::NoGradGuard no_grad;
-    up = up.clamp(-1, 1);
-    auto n = ReconstructNormal(up.narrow(1, channels::kNormal, 2), 0);
-    up.narrow(1, channels::kNormal, 2).copy_(n.narrow(1, 0, 2));
+// Maps [1,9,r,r] -> [1,9,R,R] for a refinement stage: bicubic in float, or
+// the public hand-off (8-bit floor as its PNGs, Lanczos-4 in 8 bits); then
+// the normals' xy renormalised as the public loader does.
+torch::Tensor UpsampleMaps(const torch::Tensor& maps, int resolution,
+                           bool public_handoff) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor up;
+  if (public_handoff) {
+    auto v = ((maps + 1) / 2 * 255).floor().clamp(0, 255) / 255;
+    up = ResampleImages(v, resolution, ResampleFilter::kLanczos4Uint8) * 2 - 1;
+  } else {
+    namespace F = torch::nn::functional;
+    up = F::interpolate(maps,
+                        F::InterpolateFuncOptions()
+                            .size(std::vector<int64_t>{resolution, resolution})
+                            .mode(torch::kBicubic)
+                            .align_corners(false));
   }
-  auto targets = ResampleImages(job.fit.images, resolution);
-  FitSettings s = BaseSettings(o, "refine", resolution);
-  s.start = job.result.start;
-  s.iterations = o.refine_iterations;
-  s.lr = o.refine_lr;
-  s.optimizer = OptimizerMode::kAdam;
-  const int iterations = job.result.iterations;
-  const double mse = job.result.final_mse, vgg = job.result.final_vgg,
-               total = job.result.final_total;
-  MG_ASSIGN_OR_RETURN(auto refined,
-                      FitPixels(job, up, targets, s, PixelParam::kDirect));
-  // The summary's iterations and losses describe the main run; refinement
-  // stages are in the history.
-  job.result.iterations = iterations;
-  job.result.final_mse = mse, job.result.final_vgg = vgg,
-  job.result.final_total = total;
-  return refined;
+  up = up.clamp(-1, 1);
+  auto n = ReconstructNormal(up.narrow(1, channels::kNormal, 2), 0);
+  up.narrow(1, channels::kNormal, 2).copy_(n.narrow(1, 0, 2));
+  return up;
+}
+
+Status RunPixelStage(Job& job, const PlanStage& st,
+                     const torch::Tensor& working_targets) {
+  const bool same = st.resolution == job.maps.size(-1);
+  torch::Tensor init =
+      same ? job.maps : UpsampleMaps(job.maps, st.resolution, st.quantise_8bit);
+  torch::Tensor targets =
+      same ? working_targets
+           : ResampleImages(job.fit.images.to(torch::kFloat32), st.resolution,
+                            job.plan.target_filter);
+  MG_ASSIGN_OR_RETURN(job.maps, FitPixels(job, st, init, targets, nullptr));
+  return OkStatus();
 }
 
 double Rmse(const torch::Tensor& a, const torch::Tensor& b) {
   return std::sqrt((a - b).pow(2).mean().item<double>());
 }
 
-std::string MethodName(Method m) {
-  return m == Method::kPerPixel ? "perpixel" : "materialgan";
+std::vector<double> Values(const torch::Tensor& t) {
+  auto c = t.to(torch::kFloat64).cpu().contiguous();
+  return {c.data_ptr<double>(), c.data_ptr<double>() + c.numel()};
 }
 
 std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
@@ -282,16 +307,17 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
       .Raw("losses", losses.str())
       .Add("nonfinite_events", r.nonfinite_events)
       .Add("views_fitted", static_cast<int64_t>(job.fit.num_views()))
-      .Add("heldout_views", job.options.holdout);
+      .Add("heldout_views", job.options.holdout)
+      .Add("light_power", Values(r.light_power));
   if (heldout_rmse >= 0) s.Add("heldout_rmse", heldout_rmse);
   std::vector<int> resolutions;
   for (const auto& st : r.stages) resolutions.push_back(st.resolution);
   s.Add("resolutions", resolutions);
-  bool vgg = model && model->vgg && job.options.vgg_weight > 0 &&
-             job.options.method == Method::kMaterialGan;
+  bool vgg = false;
+  for (const auto& st : job.plan.stages) vgg = vgg || st.loss.vgg;
   s.Add("loss", vgg ? "mse+vgg" : "mse only");
-  if (job.options.method == Method::kMaterialGan && !vgg)
-    s.Add("note", "no VGG-19 weights in the model directory: MSE only");
+  for (const auto& note : job.plan.notes)
+    if (note.find("VGG") != std::string::npos) s.Add("note", note);
   if (model) {
     std::string files = "[";
     for (const auto& m : model->manifest) {
@@ -304,27 +330,168 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
     }
     s.Raw("model", files + "]");
   }
+  s.Raw("plan", job.plan.ToJson());
   s.Raw("options", job.options.ToJson());
   return s.str();
 }
 
+StatusOr<ReconstructResult> ReconstructUnguarded(
+    const Capture& capture, const Model* model,
+    const ReconstructOptions& options, ProgressSink* progress,
+    CancelToken* cancel) {
+  const int64_t n = capture.num_views();
+  if (n < 1 || !capture.images.defined())
+    return InvalidArgumentError("capture has no photos");
+  if (options.holdout < 0 || options.holdout >= n)
+    return InvalidArgumentError("holdout " + std::to_string(options.holdout) +
+                                " must leave at least "
+                                "one of the " +
+                                std::to_string(n) + " photos to fit");
+  MG_ASSIGN_OR_RETURN(const ReconstructionPlan plan,
+                      BuildPlan(options, FactsFor(capture, model, options)));
+  torch::manual_seed(options.seed);
+
+  std::vector<int64_t> fit_idx, held_idx;
+  for (int64_t i = 0; i < n; ++i)
+    (i < n - options.holdout ? fit_idx : held_idx).push_back(i);
+  const Capture fit = capture.Select(fit_idx);
+  Job job{fit, options, plan, {}, {}, fit.lighting, {}, {}};
+  job.ctx.progress = progress;
+  job.ctx.cancel = cancel;
+  job.ctx.history = &job.result.history;
+  job.ctx.job_start = std::chrono::steady_clock::now();
+  job.ctx.snapshot = options.snapshot;
+  job.ctx.snapshot_every = options.snapshot_every;
+  const int res = plan.working_resolution;
+  job.ctx.working_resolution = res;
+  Replan(job, 0);
+  if (progress) {
+    ProgressEvent ev;
+    ev.kind = ProgressKind::kStage;
+    ev.stage = stage::kPrepare;
+    ev.resolution = res;
+    ev.eta_seconds = job.ctx.work.RemainingSeconds();
+    ev.message = "fitting " + std::to_string(fit.num_views()) + " views at " +
+                 std::to_string(res) + "x" + std::to_string(res) + ", " +
+                 std::to_string(plan.stages.size()) + " stages up to " +
+                 std::to_string(plan.final_resolution()) + "x" +
+                 std::to_string(plan.final_resolution());
+    progress->OnProgress(ev);
+  }
+
+  const auto targets =
+      ResampleImages(fit.images.to(torch::kFloat32), res, plan.target_filter);
+  std::unique_ptr<LatentScene> scene;
+  if (plan.method == Method::kMaterialGan) {
+    ImageLossOptions lo;
+    const PlanStage& main = plan.stages[0];
+    lo.vgg_weight = main.loss.vgg_weight;
+    lo.weights_wplus = options.vgg_layer_weights_w;
+    lo.weights_noise = options.vgg_layer_weights_n;
+    lo.black_leak = main.loss.black_leak;
+    lo.vgg_views = main.loss.vgg_views;
+    scene.reset(new LatentScene{
+        FlashRenderer(job.lighting, res, torch::kFloat32),
+        ImageLoss(targets, main.loss.vgg ? model->vgg : nullptr, lo)});
+  }
+  for (size_t i = 0; i < plan.stages.size(); ++i) {
+    const PlanStage& st = plan.stages[i];
+    Replan(job, i);
+    Announce(job, st);
+    if (st.variables == WorkKind::kLatent) {
+      MG_RETURN_IF_ERROR(RunLatentStage(job, st, *model, *scene));
+    } else if (st.kind == StageKind::kMainFit) {
+      MG_RETURN_IF_ERROR(RunPixelMain(job, st, targets));
+    } else {
+      MG_RETURN_IF_ERROR(RunPixelStage(job, st, targets));
+    }
+    if (st.kind == StageKind::kTrial) continue;
+    const int r = static_cast<int>(job.maps.size(-1));
+    if (!job.result.stages.empty() && job.result.stages.back().resolution == r)
+      job.result.stages.back().maps = job.maps;  // polish replaces
+    else
+      job.result.stages.push_back({r, job.maps});
+  }
+  job.result.maps = job.maps;
+  job.result.plan = plan;
+  job.result.light_power = job.lighting.light_power.to(torch::kFloat32);
+
+  torch::NoGradGuard no_grad;
+  const int final_res = static_cast<int>(job.maps.size(-1));
+  FlashRenderer fit_renderer(job.lighting, final_res, torch::kFloat32);
+  job.result.renders = fit_renderer.Render(job.maps)[0];
+  double heldout = -1;
+  if (!held_idx.empty()) {
+    Capture held = capture.Select(held_idx);
+    held.lighting.light_power = job.lighting.light_power;
+    FlashRenderer held_renderer(held.lighting, final_res, torch::kFloat32);
+    // Scored against area-resampled photos in every mode, so scores of
+    // different plans compare.
+    heldout = Rmse(held_renderer.Render(job.maps)[0],
+                   ResampleImages(held.images.to(torch::kFloat32), final_res));
+  }
+  job.result.heldout_rmse = heldout;
+  job.result.nonfinite_events = job.ctx.nonfinite_events;
+  job.result.seconds = job.ctx.Elapsed();
+  job.result.summary_json = Summary(job, model, heldout);
+  if (progress) {
+    ProgressEvent ev;
+    ev.kind = ProgressKind::kDone;
+    ev.stage = stage::kDone;
+    ev.start = job.result.start;
+    ev.iteration = job.result.iterations;
+    ev.losses = {{"mse", job.result.final_mse},
+                 {"vgg", job.result.final_vgg},
+                 {"total", job.result.final_total}};
+    ev.summary_json = job.result.summary_json;
+    progress->OnProgress(ev);
+  }
+  return std::move(job.result);
+}
+
 }  // namespace
 
+PlanFacts FactsFor(const Capture& capture, const Model* model,
+                   const ReconstructOptions& options) {
+  PlanFacts f;
+  f.photos = static_cast<int>(capture.num_views()) - options.holdout;
+  f.photo_resolution =
+      capture.images.defined() ? static_cast<int>(capture.resolution()) : 0;
+  f.has_generator = model && model->generator;
+  if (f.has_generator)
+    f.generator_resolution = model->generator->architecture().resolution;
+  f.has_vgg = model && model->vgg;
+  f.has_specular_files = model && model->has_specular_start();
+  const int working = options.method == Method::kMaterialGan
+                          ? f.generator_resolution
+                          : options.working_resolution;
+  if (options.method == Method::kMaterialGan && f.has_generator &&
+      capture.images.defined() && f.photos > 0) {
+    std::vector<int64_t> idx;
+    for (int i = 0; i < f.photos; ++i) idx.push_back(i);
+    auto photos = capture.images.index_select(
+        0, torch::tensor(idx, torch::kLong).to(capture.images.device()));
+    f.highlights = ShowsHighlights(
+        ResampleImages(photos.to(torch::kFloat32), working,
+                       options.public_mode ? ResampleFilter::kLanczos4Uint8
+                                           : ResampleFilter::kArea));
+  }
+  return f;
+}
+
 std::string ReconstructOptions::ToJson() const {
-  static const char* kInit[] = {"adaptive", "paper",  "public", "mean",
-                                "specular", "random", "const"};
-  static const char* kSchedule[] = {"alternate", "sequential", "joint"};
   JsonObject j;
   j.Add("method", MethodName(method))
-      .Add("init", kInit[static_cast<int>(init)])
-      .Add("optimizer", optimizer == OptimizerMode::kAdam ? "adam" : "public")
-      .Add("schedule", kSchedule[static_cast<int>(schedule)])
+      .Add("init", InitModeName(init))
+      .Add("optimizer", OptimizerName(optimizer))
+      .Add("schedule", ScheduleName(schedule))
       .Add("phase_steps", phase_steps)
       .Add("iterations", iterations)
       .Add("min_iterations", min_iterations)
       .Add("max_iterations", max_iterations)
       .Add("rel_tolerance", rel_tolerance)
       .Add("window", window)
+      .Add("expected_iterations", expected_iterations)
       .Add("time_budget_s", time_budget_s)
       .Add("lr", lr)
       .Add("vgg_weight", vgg_weight)
@@ -334,6 +501,7 @@ std::string ReconstructOptions::ToJson() const {
       .Add("trial_iterations", trial_iterations)
       .Add("working_resolution", working_resolution)
       .Add("refine_resolutions", refine_resolutions)
+      .Add("output_resolution", output_resolution)
       .Add("refine_iterations", refine_iterations)
       .Add("refine_lr", refine_lr)
       .Add("pixel_normal_prior", pixel_normal_prior)
@@ -352,107 +520,9 @@ StatusOr<ReconstructResult> Reconstruct(const Capture& capture,
                                         const ReconstructOptions& options,
                                         ProgressSink* progress,
                                         CancelToken* cancel) {
-  const int64_t n = capture.num_views();
-  if (n < 1 || !capture.images.defined())
-    return InvalidArgumentError("capture has no photos");
-  if (options.holdout < 0 || options.holdout >= n)
-    return InvalidArgumentError("holdout " + std::to_string(options.holdout) +
-                                " must leave at least "
-                                "one of the " +
-                                std::to_string(n) + " photos to fit");
-  if (options.method == Method::kMaterialGan && (!model || !model->generator))
-    return FailedPreconditionError(
-        "method materialgan needs a model (--model DIR with materialgan.pth); "
-        "use method perpixel to run without one");
-  torch::manual_seed(options.seed);
-
-  std::vector<int64_t> fit_idx, held_idx;
-  for (int64_t i = 0; i < n; ++i)
-    (i < n - options.holdout ? fit_idx : held_idx).push_back(i);
-  const Capture fit = capture.Select(fit_idx);
-  Job job{fit, options, {}, {}};
-  job.ctx.progress = progress;
-  job.ctx.cancel = cancel;
-  job.ctx.history = &job.result.history;
-  job.ctx.job_start = std::chrono::steady_clock::now();
-  job.ctx.snapshot = options.snapshot;
-  job.ctx.snapshot_every = options.snapshot_every;
-  const int res = options.method == Method::kMaterialGan
-                      ? model->generator->architecture().resolution
-                      : options.working_resolution;
-  // Planned work for the ETA (FitContext): trials run both starts batched,
-  // paper runs them to the end, refinement costs grow with the pixels.
-  const bool latent = options.method == Method::kMaterialGan;
-  double planned = MainBudget(options);
-  if (latent && options.init == InitMode::kPaper) planned *= 2;
-  if (latent && options.init != InitMode::kMean &&
-      options.init != InitMode::kSpecular && options.init != InitMode::kPaper)
-    planned += 2.0 * options.trial_iterations;
-  for (int r : options.refine_resolutions)
-    planned +=
-        options.refine_iterations * (double(r) / res) * (r / double(res));
-  job.ctx.planned_work = planned;
-  job.ctx.working_resolution = res;
-  if (progress) {
-    ProgressEvent ev;
-    ev.stage = "prepare";
-    ev.resolution = res;
-    ev.budget = static_cast<int>(planned);
-    ev.message = "fitting " + std::to_string(fit.num_views()) + " views at " +
-                 std::to_string(res) + "x" + std::to_string(res);
-    progress->OnProgress(ev);
-  }
-
-  auto targets = ResampleImages(fit.images.to(torch::kFloat32), res);
-  torch::Tensor maps;
-  if (options.method == Method::kPerPixel) {
-    MG_ASSIGN_OR_RETURN(maps, RunPerPixel(job, targets));
-  } else {
-    MG_ASSIGN_OR_RETURN(maps, RunMaterialGan(job, *model, targets));
-  }
-  if (options.refine_at_working) {
-    FitSettings s = BaseSettings(options, "polish", res);
-    s.start = job.result.start;
-    s.iterations = options.refine_iterations;
-    s.lr = options.refine_lr;
-    MG_ASSIGN_OR_RETURN(maps,
-                        FitPixels(job, maps, targets, s, PixelParam::kBounded));
-  }
-  job.result.stages.push_back({res, maps});
-  for (int r : options.refine_resolutions) {
-    if (r <= job.result.stages.back().resolution) continue;
-    MG_ASSIGN_OR_RETURN(maps, Refine(job, maps, r));
-    job.result.stages.push_back({r, maps});
-  }
-  job.result.maps = maps;
-
-  torch::NoGradGuard no_grad;
-  const int final_res = static_cast<int>(maps.size(-1));
-  FlashRenderer fit_renderer(fit.lighting, final_res, torch::kFloat32);
-  job.result.renders = fit_renderer.Render(maps)[0];
-  double heldout = -1;
-  if (!held_idx.empty()) {
-    const Capture held = capture.Select(held_idx);
-    FlashRenderer held_renderer(held.lighting, final_res, torch::kFloat32);
-    heldout = Rmse(held_renderer.Render(maps)[0],
-                   ResampleImages(held.images.to(torch::kFloat32), final_res));
-  }
-  job.result.heldout_rmse = heldout;
-  job.result.nonfinite_events = job.ctx.nonfinite_events;
-  job.result.seconds = job.ctx.Elapsed();
-  job.result.summary_json = Summary(job, model, heldout);
-  if (progress) {
-    ProgressEvent ev;
-    ev.stage = "done";
-    ev.start = job.result.start;
-    ev.iteration = job.result.iterations;
-    ev.losses = {{"mse", job.result.final_mse},
-                 {"vgg", job.result.final_vgg},
-                 {"total", job.result.final_total}};
-    ev.message = job.result.summary_json;
-    progress->OnProgress(ev);
-  }
-  return std::move(job.result);
+  return CatchAll("reconstruct", [&] {
+    return ReconstructUnguarded(capture, model, options, progress, cancel);
+  });
 }
 
 }  // namespace mg

@@ -1,0 +1,186 @@
+#include "server/jobs/admission.h"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "server/jobs/job_options.h"
+#include "server/upload/image_header.h"
+
+namespace mg::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Share of the usable memory one job may plan to hold at its peak; the
+// rest is the server itself, fragmentation and virtual reservations.
+constexpr double kSafeShare = 0.7;
+
+constexpr int64_t kUnlimited = std::numeric_limits<int64_t>::max();
+
+// The first number in `path`; kUnlimited when absent or "max".
+int64_t ReadLimitFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string word;
+  if (!(in >> word) || word == "max") return kUnlimited;
+  try {
+    return std::stoll(word);
+  } catch (const std::exception&) {
+    return kUnlimited;
+  }
+}
+
+// cgroup v2 memory.max, else v1 memory.limit_in_bytes, of this process's
+// cgroup (as seen from inside a container, the root of the mount).
+int64_t CgroupLimitBytes() {
+  return std::min(ReadLimitFile("/sys/fs/cgroup/memory.max"),
+                  ReadLimitFile("/sys/fs/cgroup/memory/memory.limit_in_bytes"));
+}
+
+// Address space still free under RLIMIT_AS.
+int64_t AddressSpaceLeftBytes() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) {
+    return kUnlimited;
+  }
+  std::ifstream in("/proc/self/statm");
+  int64_t pages = 0;
+  in >> pages;  // total program size
+  const int64_t used = pages * sysconf(_SC_PAGESIZE);
+  return std::max<int64_t>(0, static_cast<int64_t>(limit.rlim_cur) - used);
+}
+
+int64_t PhysicalMemoryBytes() {
+  return static_cast<int64_t>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGESIZE);
+}
+
+Status OverCap(const std::string& option, int64_t value, int64_t cap,
+               const std::string& flag) {
+  return ResourceExhaustedError("options." + option + " " +
+                                std::to_string(value) +
+                                " is over this "
+                                "server's limit " +
+                                std::to_string(cap) + " (" + flag + ")");
+}
+
+}  // namespace
+
+std::string FormatBytes(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.1f GiB", bytes / (1 << 30));
+  return buf;
+}
+
+int64_t DefaultJobMemoryBytes(int workers) {
+  const int64_t usable = std::min(
+      {CgroupLimitBytes(), AddressSpaceLeftBytes(), PhysicalMemoryBytes()});
+  return static_cast<int64_t>(kSafeShare * static_cast<double>(usable) /
+                              std::max(1, workers));
+}
+
+AdmissionLimits AdmissionLimitsFor(const ServerConfig& c) {
+  AdmissionLimits limits;
+  limits.max_job_memory = c.max_job_memory;
+  limits.limit_iterations = c.limit_iterations;
+  limits.limit_resolution = c.limit_resolution;
+  limits.limit_time_budget_s = c.limit_time_budget_s;
+  return limits;
+}
+
+CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir) {
+  CaptureShape shape;
+  shape.views = job.num_images();
+  if (job.raw_photos()) {
+    shape.photo_side = kMaxRegisteredSide;
+    return shape;
+  }
+  std::vector<std::string> photos;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(input_dir, ec)) {
+    if (HasImageExtension(entry.path().filename().string())) {
+      photos.push_back(entry.path().string());
+    }
+  }
+  std::sort(photos.begin(), photos.end());
+  if (!photos.empty()) {
+    if (auto dims = ReadImageDims(photos.front()); dims.ok()) {
+      shape.photo_side = std::max(dims->width, dims->height);
+    }
+  }
+  return shape;
+}
+
+CostEstimate EstimateJobCost(const pb::JobOptions& options,
+                             const CaptureShape& shape, const Model* model) {
+  const ReconstructOptions engine = ToReconstructOptions(options);
+  CostInput in;
+  in.views = shape.views;
+  in.fit_views = std::max<int64_t>(1, shape.views - engine.holdout);
+  in.photo_side = shape.photo_side;
+  const Model* latent = NeedsModel(options) ? model : nullptr;
+  in.stages = StagesFor(engine, latent, in.fit_views, shape.photo_side);
+  if (latent && latent->generator) {
+    in.generator = &latent->generator->architecture();
+  }
+  return EstimateCost(in);
+}
+
+Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
+             const Model* model, const AdmissionLimits& limits) {
+  const int64_t iteration_cap = limits.limit_iterations;
+  if (iteration_cap > 0) {
+    for (const auto& [name, value] :
+         {std::pair<const char*, int>{"iterations", options.iterations()},
+          {"max_iterations", options.max_iterations()},
+          {"refine_iterations", options.refine_iterations()}}) {
+      if (value > iteration_cap) {
+        return OverCap(name, value, iteration_cap, "--limit-iterations");
+      }
+    }
+  }
+  if (limits.limit_resolution > 0) {
+    if (options.working_resolution() > limits.limit_resolution) {
+      return OverCap("working_resolution", options.working_resolution(),
+                     limits.limit_resolution, "--limit-resolution");
+    }
+    for (int r : options.refine_resolutions()) {
+      if (r > limits.limit_resolution) {
+        return OverCap("refine_resolutions", r, limits.limit_resolution,
+                       "--limit-resolution");
+      }
+    }
+  }
+  if (limits.limit_time_budget_s > 0 &&
+      options.time_budget_s() > limits.limit_time_budget_s) {
+    return ResourceExhaustedError("options.time_budget_s " +
+                                  std::to_string(options.time_budget_s()) +
+                                  " is over this server's limit " +
+                                  std::to_string(limits.limit_time_budget_s) +
+                                  " s (--limit-time-budget)");
+  }
+  if (limits.max_job_memory > 0) {
+    const CostEstimate cost = EstimateJobCost(options, shape, model);
+    if (cost.peak_bytes > limits.max_job_memory) {
+      return ResourceExhaustedError(
+          "the job would need about " + FormatBytes(cost.peak_bytes) +
+          " of memory at its peak (stage " + cost.peak_stage + ", " +
+          std::to_string(shape.views) + " views" +
+          (shape.photo_side > 0
+               ? " of " + std::to_string(shape.photo_side) + " px"
+               : "") +
+          "; options.working_resolution and options.refine_resolutions "
+          "set it), over this server's limit of " +
+          FormatBytes(limits.max_job_memory) +
+          " per job (--max-job-memory); use lower resolutions");
+    }
+  }
+  return OkStatus();
+}
+
+}  // namespace mg::server
