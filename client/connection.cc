@@ -65,6 +65,13 @@ Connection::Connection(const ConnectionOptions& options) : options_(options) {
   channel_ = grpc::CreateCustomChannel(options.server, creds, args);
 }
 
+bool Connection::WaitUntilConnected() const {
+  return channel_->WaitForConnected(
+      std::chrono::system_clock::now() +
+      std::chrono::milliseconds(
+          static_cast<int64_t>(options_.timeout_s * 1000)));
+}
+
 std::unique_ptr<grpc::ClientContext> Connection::Context(bool deadline) const {
   auto ctx = std::make_unique<grpc::ClientContext>();
   if (!options_.token.empty()) {

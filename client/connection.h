@@ -22,6 +22,10 @@ class Connection {
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   // A context with the token and, when `deadline`, the unary timeout.
   std::unique_ptr<grpc::ClientContext> Context(bool deadline) const;
+  // Waits up to the unary timeout for the channel to connect (a server
+  // that is starting or restarting); false when it did not. Streams call it
+  // before each try: they have no deadline to wait within.
+  bool WaitUntilConnected() const;
 
  private:
   ConnectionOptions options_;

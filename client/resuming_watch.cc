@@ -13,6 +13,7 @@ grpc::Status WatchResuming(
   request.set_id(id);
   Backoff backoff;
   while (true) {
+    c.WaitUntilConnected();
     auto ctx = c.Context(false);
     auto reader = stub->WatchJob(ctx.get(), request);
     pb::JobEvent event;

@@ -120,22 +120,30 @@ TEST_F(ApiAdditions, WatchResumesAfterASequenceNumberWithoutDuplicates) {
   const pb::Job job = RunJob("resume");
   auto stub = server_->Stub();
   const std::vector<pb::JobEvent> all = WatchAll(stub.get(), job.id());
-  ASSERT_GE(all.size(), 4u);
+  ASSERT_GE(all.size(), 3u);
+  // A finished job's history may skip PROGRESS events, never reorder.
   for (size_t i = 1; i < all.size(); ++i) {
-    EXPECT_EQ(all[i].seq(), all[i - 1].seq() + 1);
+    EXPECT_GT(all[i].seq(), all[i - 1].seq());
   }
-  const int64_t seen = all[all.size() / 2].seq();
+  const int64_t seen = all[all.size() / 2 - 1].seq();
   auto ctx = Context();
   pb::WatchJobRequest request;
   request.set_id(job.id());
   request.set_after_seq(seen);
   auto reader = stub->WatchJob(ctx.get(), request);
-  std::vector<pb::JobEvent> rest;
-  for (pb::JobEvent e; reader->Read(&e);) rest.push_back(e);
+  std::vector<int64_t> rest;
+  pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
+  for (pb::JobEvent e; reader->Read(&e);) {
+    rest.push_back(e.seq());
+    last = e.state();
+  }
   ASSERT_TRUE(reader->Finish().ok());
-  ASSERT_EQ(rest.size(), static_cast<size_t>(all.back().seq() - seen));
-  EXPECT_EQ(rest.front().seq(), seen + 1);
-  EXPECT_EQ(rest.back().state(), pb::SUCCEEDED);
+  std::vector<int64_t> expected;
+  for (const pb::JobEvent& e : all) {
+    if (e.seq() > seen) expected.push_back(e.seq());
+  }
+  EXPECT_EQ(rest, expected);  // exactly the unseen ones, each once
+  EXPECT_EQ(last, pb::SUCCEEDED);
 
   // Past the end: only the terminal state, never an empty stream.
   auto late_ctx = Context();
