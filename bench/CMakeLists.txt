@@ -55,3 +55,8 @@ endif()
 if(NOT MG_ENGINE_ONLY)
   mg_add_gbench(gbench_generator mg_engine)
 endif()
+
+# Google Benchmark suite of the shared PostgreSQL job store (claims, events).
+if(NOT MG_ENGINE_ONLY)
+  mg_add_gbench(gbench_job_store mg_service)
+endif()

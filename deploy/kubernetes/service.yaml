@@ -1,5 +1,6 @@
-# gRPC API and metrics inside the cluster. Client-IP affinity keeps a client on
-# the replica that holds its jobs when several replicas run (scale-out/).
+# gRPC API and metrics inside the cluster. Client-IP affinity keeps one
+# client's uploads and watches on one replica; with scale-out/ any replica
+# serves any job, so affinity only spreads load, it is not needed.
 apiVersion: v1
 kind: Service
 metadata:

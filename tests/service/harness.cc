@@ -89,10 +89,11 @@ std::shared_ptr<grpc::Channel> FastChannel(const std::string& address) {
 }  // namespace
 
 ServerProcess::ServerProcess(std::string data_dir,
-                             std::vector<std::string> args)
-    : data_dir_(std::move(data_dir)), args_(std::move(args)) {
-  log_ = data_dir_ + ".log";
-}
+                             std::vector<std::string> args,
+                             std::string log_path)
+    : data_dir_(std::move(data_dir)),
+      log_(log_path.empty() ? data_dir_ + ".log" : std::move(log_path)),
+      args_(std::move(args)) {}
 
 ServerProcess::~ServerProcess() { Kill9(); }
 

@@ -22,8 +22,10 @@ std::string MakeTempDir(const std::string& prefix);
 
 class ServerProcess {
  public:
-  // `args` are appended to --listen/--data/--metrics-listen.
-  ServerProcess(std::string data_dir, std::vector<std::string> args = {});
+  // `args` are appended to --listen/--data/--metrics-listen. The log goes
+  // to `log_path`, by default DATA.log (replicas share one DATA).
+  ServerProcess(std::string data_dir, std::vector<std::string> args = {},
+                std::string log_path = "");
   ~ServerProcess();  // SIGKILLs a server still running
 
   // Starts and waits until the health service reports SERVING.

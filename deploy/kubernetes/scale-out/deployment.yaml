@@ -1,41 +1,28 @@
-# Scale-out: N mgserver replicas, each with its own job store (a PVC per
-# replica from volumeClaimTemplates), all sharing the read-only model PVC, the
-# config and the tokens. Use instead of deployment.yaml and pvc-data.yaml:
+# Scale-out: N stateless mgserver replicas on one PostgreSQL job store
+# (postgres.yaml, or a managed database: change the URL in
+# secret-postgres.yaml) and one ReadWriteMany job-file volume
+# (pvc-data-shared.yaml). Any replica serves any job; workers claim jobs from
+# the shared queue under leases, and a job whose replica dies resumes on
+# another from its checkpoint (docs/deploy.md, "Scale-out").
 #   kubectl apply -f deploy/kubernetes/configmap.yaml \
 #     -f deploy/kubernetes/secret.yaml -f deploy/kubernetes/pvc-models.yaml \
-#     -f deploy/kubernetes/service.yaml -f deploy/kubernetes/scale-out/statefulset.yaml
-# A job lives on the replica that accepted it: reach that replica again through
-# the Service's client-IP affinity or its own name from the headless Service,
-# mgserve-<ordinal>.mgserve-replicas:50051 (docs/deploy.md).
-apiVersion: v1
-kind: Service
-metadata:
-  name: mgserve-replicas
-  labels:
-    app.kubernetes.io/name: mgserve
-spec:
-  clusterIP: None
-  selector:
-    app.kubernetes.io/name: mgserve
-  ports:
-    - name: grpc
-      port: 50051
-      targetPort: grpc
-      appProtocol: kubernetes.io/h2c
-    - name: metrics
-      port: 9464
-      targetPort: metrics
----
+#     -f deploy/kubernetes/service.yaml -f deploy/kubernetes/scale-out/
+# Rolling updates are safe: a terminating pod stops claiming, lets running
+# jobs finish for shutdown-grace-seconds and hands the rest back to the
+# queue (not counted as crashes), and its readiness turns off at once.
 apiVersion: apps/v1
-kind: StatefulSet
+kind: Deployment
 metadata:
   name: mgserve
   labels:
     app.kubernetes.io/name: mgserve
 spec:
-  serviceName: mgserve-replicas
-  replicas: 3
-  podManagementPolicy: Parallel
+  replicas: 3  # the ScaledObject (scaledobject.yaml) adjusts this
+  strategy:
+    type: RollingUpdate
+    rollingUpdate:
+      maxUnavailable: 0
+      maxSurge: 1
   selector:
     matchLabels:
       app.kubernetes.io/name: mgserve
@@ -61,6 +48,18 @@ spec:
           image: mgserve:latest
           imagePullPolicy: IfNotPresent
           args: ["--config", "/etc/mgserve/config/mgserver.conf"]
+          env:
+            # The pod name: unique among live pods, so no two replicas
+            # share a name (the store refuses a name a live replica holds).
+            - name: MG_REPLICA
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.name
+            - name: MG_STORE
+              valueFrom:
+                secretKeyRef:
+                  name: mgserve-postgres
+                  key: url
           ports:
             - name: grpc
               containerPort: 50051
@@ -112,6 +111,9 @@ spec:
             - name: tmp
               mountPath: /tmp
       volumes:
+        - name: data
+          persistentVolumeClaim:
+            claimName: mgserve-data-shared
         - name: models
           persistentVolumeClaim:
             claimName: mgserve-models
@@ -126,13 +128,3 @@ spec:
         - name: tmp
           emptyDir:
             sizeLimit: 1Gi
-  volumeClaimTemplates:
-    - metadata:
-        name: data
-        labels:
-          app.kubernetes.io/name: mgserve
-      spec:
-        accessModes: ["ReadWriteOnce"]
-        resources:
-          requests:
-            storage: 50Gi

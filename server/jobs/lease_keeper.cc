@@ -1,0 +1,123 @@
+#include "server/jobs/lease_keeper.h"
+
+#include <spdlog/spdlog.h>
+
+namespace mg::server {
+
+LeaseKeeper::LeaseKeeper(ClusterStore* store, double lease_seconds,
+                         int max_crashes,
+                         std::function<void(const JobRecord&)> on_requeued)
+    : store_(store),
+      lease_ms_(static_cast<int64_t>(lease_seconds * 1000)),
+      max_crashes_(max_crashes),
+      on_requeued_(std::move(on_requeued)),
+      last_renewed_(std::chrono::steady_clock::now()) {
+  thread_ = std::thread([this] { Loop(); });
+}
+
+LeaseKeeper::~LeaseKeeper() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  thread_.join();
+}
+
+void LeaseKeeper::Track(const std::string& id, OnVerdict on_verdict) {
+  std::lock_guard<std::mutex> lock(mu_);
+  tracked_[id] = std::move(on_verdict);
+}
+
+void LeaseKeeper::Untrack(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  tracked_.erase(id);
+}
+
+void LeaseKeeper::Loop() {
+  const auto period = std::chrono::milliseconds(lease_ms_ / 3);
+  auto next = std::chrono::steady_clock::now();
+  int64_t generation = store_->WaitForChange(-1, std::chrono::milliseconds(0));
+  while (true) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stop_) return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= next) {
+      RenewOnce();
+      StatusOr<std::vector<JobRecord>> requeued =
+          store_->RequeueExpired(max_crashes_);
+      for (const JobRecord& r :
+           requeued.ok() ? *requeued : std::vector<JobRecord>()) {
+        spdlog::warn(
+            "job {}: its replica stopped renewing the lease; {}", r.job.id(),
+            r.job.state() == pb::QUEUED ? "queued again" : "quarantined");
+        on_requeued_(r);
+      }
+      next = now + period;
+    }
+    // A change (a cancel through another replica) renews early: the
+    // renewal reports cancel requests.
+    const auto wait = std::min<std::chrono::steady_clock::duration>(
+        next - std::chrono::steady_clock::now(),
+        std::chrono::milliseconds(250));
+    int64_t seen = store_->WaitForChange(
+        generation,
+        std::chrono::duration_cast<std::chrono::milliseconds>(wait));
+    if (seen != generation) {
+      generation = seen;
+      bool any;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        any = !tracked_.empty();
+      }
+      if (any &&
+          std::chrono::steady_clock::now() - last_renewed_ >= kMinRenewGap) {
+        RenewOnce();
+      }
+    }
+  }
+}
+
+void LeaseKeeper::RenewOnce() {
+  std::vector<std::string> ids;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& [id, cb] : tracked_) ids.push_back(id);
+  }
+  StatusOr<std::vector<LeaseCheck>> checks = store_->Renew(ids, lease_ms_);
+  std::vector<std::pair<OnVerdict, Verdict>> verdicts;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto now = std::chrono::steady_clock::now();
+    if (!checks.ok()) {
+      // Unrenewed leases expire on the database's clock; stop the runs
+      // before another replica can take them over.
+      if (now - last_renewed_ <
+          std::chrono::milliseconds(lease_ms_ - lease_ms_ / 3)) {
+        spdlog::warn("cannot renew leases: {}", checks.status().message());
+        return;
+      }
+      spdlog::error("leases not renewed for {} ms: stopping {} run(s): {}",
+                    lease_ms_ - lease_ms_ / 3, tracked_.size(),
+                    checks.status().message());
+      for (auto& [id, cb] : tracked_) verdicts.emplace_back(cb, Verdict::kLost);
+      tracked_.clear();
+    } else {
+      last_renewed_ = now;
+      for (const LeaseCheck& c : *checks) {
+        auto it = tracked_.find(c.id);
+        if (it == tracked_.end()) continue;
+        if (!c.held) {
+          verdicts.emplace_back(it->second, Verdict::kLost);
+          tracked_.erase(it);
+        } else if (c.cancel_requested) {
+          verdicts.emplace_back(it->second, Verdict::kCancelRequested);
+        }
+      }
+    }
+  }
+  for (auto& [cb, verdict] : verdicts) cb(verdict);
+}
+
+}  // namespace mg::server

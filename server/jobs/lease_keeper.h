@@ -1,0 +1,55 @@
+// Keeps a replica's leases on a shared store (server/store/cluster_store.h)
+// alive: renews them every third of the lease, stops a run whose lease is
+// gone or that was cancelled through another replica, and sends the jobs of
+// replicas that stopped renewing back to the queue.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/store/cluster_store.h"
+
+namespace mg::server {
+
+class LeaseKeeper {
+ public:
+  enum class Verdict {
+    kLost,             // expired or taken over: stop, commit nothing
+    kCancelRequested,  // cancelled through some replica: stop as cancelled
+  };
+  using OnVerdict = std::function<void(Verdict)>;
+  // `on_requeued` sees the jobs RequeueExpired changed (to publish them).
+  LeaseKeeper(ClusterStore* store, double lease_seconds, int max_crashes,
+              std::function<void(const JobRecord&)> on_requeued);
+  ~LeaseKeeper();
+
+  int64_t lease_ms() const { return lease_ms_; }
+  // Watches the lease of a job this replica just claimed.
+  void Track(const std::string& id, OnVerdict on_verdict);
+  void Untrack(const std::string& id);
+
+ private:
+  // Renewals after a change notification (a cancel) come at most this often.
+  static constexpr auto kMinRenewGap = std::chrono::milliseconds(100);
+
+  void Loop();
+  void RenewOnce();
+
+  ClusterStore* store_;
+  const int64_t lease_ms_;
+  const int max_crashes_;
+  std::function<void(const JobRecord&)> on_requeued_;
+  std::mutex mu_;
+  std::map<std::string, OnVerdict> tracked_;
+  std::chrono::steady_clock::time_point last_renewed_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace mg::server

@@ -1,0 +1,686 @@
+#include "server/store/pg_job_store.h"
+
+#include <spdlog/spdlog.h>
+#include <sys/select.h>
+
+#include "server/util/clock.h"
+
+namespace mg::server {
+
+namespace {
+
+// Each entry migrates the schema from version i to i + 1, in one
+// transaction; a server never runs on a schema newer than it knows.
+// Queryable columns copy fields of the serialized record; the blobs are
+// authoritative for everything else.
+const char* const kMigrations[] = {
+    R"sql(
+CREATE TABLE jobs (
+  seq BIGSERIAL PRIMARY KEY,
+  id TEXT NOT NULL UNIQUE,
+  tenant TEXT NOT NULL,
+  state INTEGER NOT NULL,
+  finished_ms BIGINT NOT NULL DEFAULT 0,
+  idempotency_key TEXT NOT NULL DEFAULT '',
+  request_hash TEXT NOT NULL DEFAULT '',
+  label TEXT NOT NULL DEFAULT '',
+  updated_ms BIGINT NOT NULL DEFAULT 0,
+  cache_key TEXT NOT NULL DEFAULT '',
+  stored_bytes BIGINT NOT NULL DEFAULT 0,
+  replica TEXT NOT NULL DEFAULT '',
+  attempts INTEGER NOT NULL DEFAULT 0,
+  lease_expires_ms BIGINT NOT NULL DEFAULT 0,
+  cancel_requested BOOLEAN NOT NULL DEFAULT FALSE,
+  event_seq BIGINT NOT NULL DEFAULT 0,
+  version BIGINT NOT NULL DEFAULT 1,
+  job BYTEA NOT NULL,
+  raw_photos BYTEA NOT NULL
+);
+CREATE INDEX jobs_tenant ON jobs (tenant, seq);
+CREATE INDEX jobs_state ON jobs (state, seq);
+CREATE INDEX jobs_cache ON jobs (tenant, cache_key, state);
+CREATE UNIQUE INDEX jobs_idem ON jobs (tenant, idempotency_key)
+  WHERE idempotency_key <> '';
+CREATE INDEX jobs_updated ON jobs (tenant, updated_ms);
+CREATE INDEX jobs_lease ON jobs (lease_expires_ms) WHERE state = 2;
+CREATE TABLE events (
+  job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  seq BIGINT NOT NULL,
+  event BYTEA NOT NULL,
+  PRIMARY KEY (job_id, seq)
+);
+CREATE TABLE replicas (
+  name TEXT PRIMARY KEY,
+  expires_ms BIGINT NOT NULL
+);
+)sql",
+};
+
+// Milliseconds since the epoch on the database's clock: every lease is
+// judged by one clock, whatever the replicas' clocks say.
+constexpr char kNowMs[] =
+    "(extract(epoch from clock_timestamp()) * 1000)::bigint";
+constexpr char kColumns[] =
+    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos, "
+    "version, request_hash";
+constexpr char kChannel[] = "mg_changes";
+// Advisory lock key serialising migrations of replicas starting at once.
+constexpr int64_t kMigrationLock = 0x6d67736572766500;  // "mgserve"
+constexpr int64_t kAdmissionLock = kMigrationLock + 1;
+constexpr auto kListenPoll = std::chrono::milliseconds(250);
+
+Status ReadRecord(const PgRows& rows, int i, JobRecord* r) {
+  r->seq = rows.Int(i, 0);
+  r->tenant = rows.Text(i, 1);
+  r->idempotency_key = rows.Text(i, 2);
+  r->cache_key = rows.Text(i, 3);
+  r->stored_bytes = rows.Int(i, 4);
+  r->version = rows.Int(i, 7);
+  r->request_hash = rows.Text(i, 8);
+  if (!r->job.ParseFromString(rows.Bytes(i, 5)) ||
+      !r->raw_photos.ParseFromString(rows.Bytes(i, 6))) {
+    return DataLossError("job store: unreadable record at seq " +
+                         std::to_string(r->seq));
+  }
+  return OkStatus();
+}
+
+PgParam State(pb::JobState s) { return PgInt(static_cast<int64_t>(s)); }
+
+// Rolls back unless committed: every early return of a transaction.
+class Transaction {
+ public:
+  explicit Transaction(PgConnection* db) : db_(db) {}
+  ~Transaction() {
+    if (open_) db_->Rollback();
+  }
+  Status Begin() {
+    MG_RETURN_IF_ERROR(db_->Begin());
+    open_ = true;
+    return OkStatus();
+  }
+  Status Commit() {
+    open_ = false;
+    return db_->Commit();
+  }
+
+ private:
+  PgConnection* db_;
+  bool open_ = false;
+};
+
+}  // namespace
+
+PgJobStore::PgJobStore(std::unique_ptr<PgConnection> db,
+                       std::unique_ptr<PgConnection> listener,
+                       std::string replica)
+    : replica_(std::move(replica)),
+      db_(std::move(db)),
+      listener_(std::move(listener)) {}
+
+StatusOr<std::unique_ptr<PgJobStore>> PgJobStore::Open(const std::string& url,
+                                                       std::string replica) {
+  MG_ASSIGN_OR_RETURN(std::unique_ptr<PgConnection> db,
+                      PgConnection::Open(url));
+  MG_ASSIGN_OR_RETURN(std::unique_ptr<PgConnection> listener,
+                      PgConnection::Open(url));
+  std::unique_ptr<PgJobStore> store(
+      new PgJobStore(std::move(db), std::move(listener), std::move(replica)));
+  MG_RETURN_IF_ERROR(store->Migrate());
+  MG_RETURN_IF_ERROR(
+      store->listener_->Exec(std::string("LISTEN ") + kChannel).status());
+  store->listen_thread_ = std::thread([s = store.get()] { s->ListenLoop(); });
+  return store;
+}
+
+PgJobStore::~PgJobStore() {
+  stop_ = true;
+  if (listen_thread_.joinable()) listen_thread_.join();
+}
+
+Status PgJobStore::Migrate() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Transaction tx(db_.get());
+  MG_RETURN_IF_ERROR(tx.Begin());
+  MG_RETURN_IF_ERROR(
+      db_->Exec("SELECT pg_advisory_xact_lock($1)", {PgInt(kMigrationLock)})
+          .status());
+  MG_RETURN_IF_ERROR(db_->Exec("CREATE TABLE IF NOT EXISTS schema_version "
+                               "(version INTEGER NOT NULL)")
+                         .status());
+  MG_ASSIGN_OR_RETURN(PgRows v, db_->Exec("SELECT COALESCE(MAX(version), 0) "
+                                          "FROM schema_version"));
+  const int64_t known = std::size(kMigrations);
+  int64_t version = v.Int(0, 0);
+  if (version > known) {
+    return FailedPreconditionError(
+        "job store schema is version " + std::to_string(version) +
+        ", newer than this mgserver knows (" + std::to_string(known) +
+        "); upgrade mgserver");
+  }
+  for (; version < known; ++version) {
+    MG_RETURN_IF_ERROR(db_->Exec(kMigrations[version]).status());
+    spdlog::info("job store: schema migrated to version {}", version + 1);
+  }
+  MG_RETURN_IF_ERROR(db_->Exec("DELETE FROM schema_version").status());
+  MG_RETURN_IF_ERROR(
+      db_->Exec("INSERT INTO schema_version VALUES ($1)", {PgInt(known)})
+          .status());
+  return tx.Commit();
+}
+
+StatusOr<std::vector<JobRecord>> PgJobStore::Query(
+    const std::string& sql, const std::vector<PgParam>& params) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_ASSIGN_OR_RETURN(PgRows rows, db_->Exec(sql, params));
+  std::vector<JobRecord> out(rows.size());
+  for (int i = 0; i < rows.size(); ++i) {
+    MG_RETURN_IF_ERROR(ReadRecord(rows, i, &out[i]));
+  }
+  return out;
+}
+
+StatusOr<std::optional<JobRecord>> PgJobStore::QueryFirst(
+    const std::string& sql, const std::vector<PgParam>& params) {
+  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, Query(sql, params));
+  if (rows.empty()) return std::optional<JobRecord>();
+  return std::optional<JobRecord>(std::move(rows.front()));
+}
+
+Status PgJobStore::InsertLocked(JobRecord* r) {
+  r->job.set_updated_unix_ms(NowUnixMs());
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec("INSERT INTO jobs (id, tenant, state, finished_ms, "
+                "idempotency_key, request_hash, cache_key, stored_bytes, job, "
+                "raw_photos, label, updated_ms) VALUES ($1, $2, $3, $4, $5, "
+                "$6, $7, $8, $9, $10, $11, $12) RETURNING seq, version",
+                {{r->job.id()},
+                 {r->tenant},
+                 State(r->job.state()),
+                 PgInt(r->job.finished_unix_ms()),
+                 {r->idempotency_key},
+                 {r->request_hash},
+                 {r->cache_key},
+                 PgInt(r->stored_bytes),
+                 PgParam::Bytes(r->job.SerializeAsString()),
+                 PgParam::Bytes(r->raw_photos.SerializeAsString()),
+                 {r->job.label()},
+                 PgInt(r->job.updated_unix_ms())}));
+  r->seq = rows.Int(0, 0);
+  r->version = rows.Int(0, 1);
+  return db_->Exec("SELECT pg_notify($1, '')", {{kChannel}}).status();
+}
+
+Status PgJobStore::Insert(JobRecord* r) {
+  std::lock_guard<std::mutex> lock(mu_);
+  return InsertLocked(r);
+}
+
+StatusOr<std::optional<JobRecord>> PgJobStore::InsertAdmitted(
+    JobRecord* r, const StoreQuotas& limits) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string sql_holder = std::string("SELECT ") + kColumns +
+                                 " FROM jobs WHERE tenant = $1 AND "
+                                 "idempotency_key = $2 AND $2 <> ''";
+  auto holder = [&]() -> StatusOr<std::optional<JobRecord>> {
+    MG_ASSIGN_OR_RETURN(
+        PgRows rows,
+        db_->Exec(sql_holder, {{r->tenant}, {r->idempotency_key}}));
+    if (rows.size() == 0) return std::optional<JobRecord>();
+    JobRecord found;
+    MG_RETURN_IF_ERROR(ReadRecord(rows, 0, &found));
+    return std::optional<JobRecord>(std::move(found));
+  };
+  Transaction tx(db_.get());
+  MG_RETURN_IF_ERROR(tx.Begin());
+  // One admission at a time cluster-wide: the counts below stay true until
+  // the insert commits. Admission is one short transaction per submit.
+  MG_RETURN_IF_ERROR(
+      db_->Exec("SELECT pg_advisory_xact_lock($1)", {PgInt(kAdmissionLock)})
+          .status());
+  MG_ASSIGN_OR_RETURN(std::optional<JobRecord> existing, holder());
+  if (existing) return existing;
+  MG_ASSIGN_OR_RETURN(
+      PgRows counts,
+      db_->Exec("SELECT COUNT(*) FILTER (WHERE state = $1), COUNT(*) FILTER "
+                "(WHERE tenant = $3 AND state IN ($1, $2)), COALESCE(SUM("
+                "stored_bytes) FILTER (WHERE tenant = $3), 0) FROM jobs",
+                {State(pb::QUEUED), State(pb::RUNNING), {r->tenant}}));
+  const int64_t queued = counts.Int(0, 0), active = counts.Int(0, 1),
+                stored = counts.Int(0, 2);
+  if (r->job.state() == pb::QUEUED) {
+    if (limits.queue_limit > 0 && queued >= limits.queue_limit) {
+      return ResourceExhaustedError("queue is full (" + std::to_string(queued) +
+                                    " jobs waiting across replicas, limit " +
+                                    std::to_string(limits.queue_limit) +
+                                    "); retry later");
+    }
+    if (limits.tenant_max_active > 0 && active >= limits.tenant_max_active) {
+      return ResourceExhaustedError(
+          "tenant quota: " + std::to_string(active) +
+          " jobs queued or running (limit " +
+          std::to_string(limits.tenant_max_active) +
+          "); wait for some to finish or cancel them");
+    }
+  }
+  if (limits.tenant_max_bytes > 0 &&
+      stored + r->stored_bytes > limits.tenant_max_bytes) {
+    return ResourceExhaustedError(
+        "tenant storage quota: " + std::to_string(stored) + " bytes stored + " +
+        std::to_string(r->stored_bytes) + " for this job exceeds " +
+        std::to_string(limits.tenant_max_bytes) + "; delete old jobs first");
+  }
+  MG_RETURN_IF_ERROR(InsertLocked(r));
+  MG_RETURN_IF_ERROR(tx.Commit());
+  return std::optional<JobRecord>();
+}
+
+StatusOr<int64_t> PgJobStore::WriteRow(const JobRecord& r,
+                                       const std::string& condition,
+                                       std::vector<PgParam> extra) {
+  const bool running = r.job.state() == pb::RUNNING;
+  pb::Job job = r.job;
+  job.set_updated_unix_ms(NowUnixMs());
+  std::vector<PgParam> params = {{job.id()},
+                                 State(job.state()),
+                                 PgInt(job.finished_unix_ms()),
+                                 {r.cache_key},
+                                 PgInt(r.stored_bytes),
+                                 {running ? job.replica() : ""},
+                                 PgInt(job.attempts()),
+                                 PgParam::Bytes(job.SerializeAsString()),
+                                 PgInt(job.updated_unix_ms())};
+  params.insert(params.end(), extra.begin(), extra.end());
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec(std::string("UPDATE jobs SET state = $2, finished_ms = $3, "
+                            "cache_key = $4, stored_bytes = $5, replica = $6, "
+                            "attempts = $7, job = $8, updated_ms = $9, "
+                            "version = version + 1") +
+                    (running ? "" : ", lease_expires_ms = 0") +
+                    " WHERE id = $1 AND " + condition,
+                params));
+  return rows.affected();
+}
+
+Status PgJobStore::Update(const JobRecord& r) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::string& id = r.job.id();
+  auto held = held_.find(id);
+  int64_t changed = 0;
+  if (held != held_.end()) {
+    // A run's commit: only while this replica still holds that attempt.
+    MG_ASSIGN_OR_RETURN(
+        changed,
+        WriteRow(r, "state = $10 AND replica = $11 AND attempts = $12",
+                 {State(pb::RUNNING), {replica_}, PgInt(held->second)}));
+    if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
+  } else {
+    // Anyone else: never over a run in progress, never over a change made
+    // since `r` was read.
+    MG_ASSIGN_OR_RETURN(changed,
+                        WriteRow(r, "state <> $10 AND version = $11",
+                                 {State(pb::RUNNING), PgInt(r.version)}));
+  }
+  if (changed == 1) {
+    (void)db_->Exec("SELECT pg_notify($1, '')", {{kChannel}});
+    return OkStatus();
+  }
+  MG_ASSIGN_OR_RETURN(PgRows exists,
+                      db_->Exec("SELECT replica, attempts, state FROM jobs "
+                                "WHERE id = $1",
+                                {{id}}));
+  if (exists.size() == 0) return NotFoundError("job " + id + " not found");
+  if (held != held_.end() || r.job.state() == pb::RUNNING) {
+    return AbortedError("job " + id + ": this replica's lease is gone (now " +
+                        (exists.Text(0, 0).empty()
+                             ? std::string("unleased")
+                             : "held by " + exists.Text(0, 0)) +
+                        ", attempt " + exists.Text(0, 1) + ")");
+  }
+  return AbortedError("job " + id +
+                      " changed on another replica since it was read; "
+                      "read it again");
+}
+
+StatusOr<JobRecord> PgJobStore::Get(const std::string& id) {
+  MG_ASSIGN_OR_RETURN(
+      std::optional<JobRecord> row,
+      QueryFirst(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = $1",
+                 {{id}}));
+  if (!row) return NotFoundError("job " + id + " not found");
+  return std::move(*row);
+}
+
+StatusOr<std::vector<JobRecord>> PgJobStore::List(const JobQuery& q) {
+  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs WHERE TRUE";
+  std::vector<PgParam> params;
+  auto next = [&params] { return "$" + std::to_string(params.size()); };
+  if (!q.tenant.empty()) {
+    params.push_back({q.tenant});
+    sql += " AND tenant = " + next();
+  }
+  if (!q.states.empty()) {
+    sql += " AND state IN (";
+    for (size_t i = 0; i < q.states.size(); ++i) {
+      params.push_back(State(q.states[i]));
+      sql += (i ? ", " : "") + next();
+    }
+    sql += ")";
+  }
+  if (q.before_seq > 0) {
+    params.push_back(PgInt(q.before_seq));
+    sql += " AND seq < " + next();
+  }
+  if (q.finished_before_ms > 0) {
+    params.push_back(PgInt(q.finished_before_ms));
+    sql += " AND finished_ms > 0 AND finished_ms < " + next();
+  }
+  if (!q.label.empty()) {
+    params.push_back({q.label});
+    sql += " AND label = " + next();
+  }
+  if (q.updated_after_ms > 0) {
+    params.push_back(PgInt(q.updated_after_ms));
+    sql += " AND updated_ms > " + next();
+  }
+  sql += q.oldest_first ? " ORDER BY seq ASC" : " ORDER BY seq DESC";
+  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
+  return Query(sql, params);
+}
+
+Status PgJobStore::Delete(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  held_.erase(id);
+  return db_->Exec("DELETE FROM jobs WHERE id = $1", {{id}}).status();
+}
+
+StatusOr<std::map<pb::JobState, int64_t>> PgJobStore::CountByState(
+    const std::string& tenant) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec("SELECT state, COUNT(*) FROM jobs WHERE ($1 = '' OR tenant = "
+                "$1) GROUP BY state",
+                {{tenant}}));
+  std::map<pb::JobState, int64_t> out;
+  for (int s = pb::QUEUED; s <= pb::CANCELLED; ++s) {
+    out[static_cast<pb::JobState>(s)] = 0;
+  }
+  for (int i = 0; i < rows.size(); ++i) {
+    out[static_cast<pb::JobState>(rows.Int(i, 0))] = rows.Int(i, 1);
+  }
+  return out;
+}
+
+StatusOr<int64_t> PgJobStore::StoredBytes(const std::string& tenant) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_ASSIGN_OR_RETURN(PgRows rows,
+                      db_->Exec("SELECT COALESCE(SUM(stored_bytes), 0) FROM "
+                                "jobs WHERE tenant = $1",
+                                {{tenant}}));
+  return rows.Int(0, 0);
+}
+
+StatusOr<std::optional<JobRecord>> PgJobStore::FindByIdempotencyKey(
+    const std::string& tenant, const std::string& key) {
+  return QueryFirst(std::string("SELECT ") + kColumns +
+                        " FROM jobs WHERE tenant = $1 AND idempotency_key = "
+                        "$2 ORDER BY seq LIMIT 1",
+                    {{tenant}, {key}});
+}
+
+StatusOr<std::optional<JobRecord>> PgJobStore::FindSucceeded(
+    const std::string& tenant, const std::string& cache_key) {
+  return QueryFirst(std::string("SELECT ") + kColumns +
+                        " FROM jobs WHERE tenant = $1 AND cache_key = $2 AND "
+                        "state = $3 ORDER BY seq DESC LIMIT 1",
+                    {{tenant}, {cache_key}, State(pb::SUCCEEDED)});
+}
+
+Status PgJobStore::RegisterReplica(int64_t lease_ms) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec(std::string("INSERT INTO replicas (name, expires_ms) VALUES "
+                            "($1, ") +
+                    kNowMs +
+                    " + $2) ON CONFLICT (name) DO UPDATE SET expires_ms = "
+                    "EXCLUDED.expires_ms WHERE replicas.expires_ms < " +
+                    kNowMs + " RETURNING name",
+                {{replica_}, PgInt(lease_ms)}));
+  if (rows.size() == 0) {
+    return FailedPreconditionError(
+        "replica name " + replica_ +
+        " is held by a live mgserver (it renewed its lease within the last " +
+        std::to_string(lease_ms / 1000) +
+        " s); give this one another --replica name");
+  }
+  return OkStatus();
+}
+
+Status PgJobStore::RetireReplica() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return db_->Exec("DELETE FROM replicas WHERE name = $1", {{replica_}})
+      .status();
+}
+
+StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Transaction tx(db_.get());
+  MG_RETURN_IF_ERROR(tx.Begin());
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec(std::string("SELECT ") + kColumns +
+                    " FROM jobs WHERE state = $1 ORDER BY seq LIMIT 1 "
+                    "FOR UPDATE SKIP LOCKED",
+                {State(pb::QUEUED)}));
+  if (rows.size() == 0) return std::optional<JobRecord>();
+  JobRecord r;
+  MG_RETURN_IF_ERROR(ReadRecord(rows, 0, &r));
+  r.job.set_state(pb::RUNNING);
+  r.job.set_replica(replica_);
+  r.job.set_attempts(r.job.attempts() + 1);
+  r.job.set_started_unix_ms(NowUnixMs());
+  r.job.set_updated_unix_ms(r.job.started_unix_ms());
+  MG_ASSIGN_OR_RETURN(
+      PgRows claimed,
+      db_->Exec(std::string("UPDATE jobs SET state = $2, replica = $3, "
+                            "attempts = $4, job = $5, cancel_requested = "
+                            "FALSE, version = version + 1, updated_ms = $7, "
+                            "lease_expires_ms = ") +
+                    kNowMs + " + $6 WHERE id = $1 RETURNING version",
+                {{r.job.id()},
+                 State(pb::RUNNING),
+                 {replica_},
+                 PgInt(r.job.attempts()),
+                 PgParam::Bytes(r.job.SerializeAsString()),
+                 PgInt(lease_ms),
+                 PgInt(r.job.updated_unix_ms())}));
+  r.version = claimed.Int(0, 0);
+  MG_RETURN_IF_ERROR(tx.Commit());
+  held_[r.job.id()] = r.job.attempts();
+  return std::optional<JobRecord>(std::move(r));
+}
+
+StatusOr<std::vector<LeaseCheck>> PgJobStore::Renew(
+    const std::vector<std::string>& ids, int64_t lease_ms) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_RETURN_IF_ERROR(
+      db_->Exec(std::string("UPDATE replicas SET expires_ms = ") + kNowMs +
+                    " + $2 WHERE name = $1",
+                {{replica_}, PgInt(lease_ms)})
+          .status());
+  std::vector<LeaseCheck> out;
+  for (const std::string& id : ids) {
+    LeaseCheck check;
+    check.id = id;
+    auto held = held_.find(id);
+    if (held != held_.end()) {
+      MG_ASSIGN_OR_RETURN(
+          PgRows rows,
+          db_->Exec(std::string("UPDATE jobs SET lease_expires_ms = ") +
+                        kNowMs +
+                        " + $2 WHERE id = $1 AND state = $3 AND replica = $4 "
+                        "AND attempts = $5 RETURNING cancel_requested",
+                    {{id},
+                     PgInt(lease_ms),
+                     State(pb::RUNNING),
+                     {replica_},
+                     PgInt(held->second)}));
+      check.held = rows.size() == 1;
+      check.cancel_requested = check.held && rows.Bool(0, 0);
+      if (!check.held) held_.erase(held);
+    }
+    out.push_back(check);
+  }
+  return out;
+}
+
+StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(int max_crashes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Transaction tx(db_.get());
+  MG_RETURN_IF_ERROR(tx.Begin());
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec(std::string("SELECT ") + kColumns +
+                    " FROM jobs WHERE state = $1 AND lease_expires_ms < " +
+                    kNowMs + " ORDER BY seq FOR UPDATE SKIP LOCKED",
+                {State(pb::RUNNING)}));
+  std::vector<JobRecord> changed(rows.size());
+  for (int i = 0; i < rows.size(); ++i) {
+    JobRecord& r = changed[i];
+    MG_RETURN_IF_ERROR(ReadRecord(rows, i, &r));
+    const std::string dead = r.job.replica();
+    r.job.set_crashes(r.job.crashes() + 1);
+    r.job.clear_replica();
+    if (r.job.crashes() >= max_crashes) {
+      r.job.set_state(pb::FAILED);
+      r.job.set_error_code(pb::JOB_ERROR_CRASH_LOOP);
+      r.job.set_error("quarantined: " + std::to_string(r.job.crashes()) +
+                      " runs ended with their server dying (last: replica " +
+                      dead + ")");
+      r.job.set_finished_unix_ms(NowUnixMs());
+    } else {
+      r.job.set_state(pb::QUEUED);
+    }
+    MG_RETURN_IF_ERROR(WriteRow(r, "TRUE", {}).status());
+    r.version += 1;
+  }
+  if (!changed.empty()) {
+    MG_RETURN_IF_ERROR(
+        db_->Exec("SELECT pg_notify($1, '')", {{kChannel}}).status());
+  }
+  MG_RETURN_IF_ERROR(tx.Commit());
+  return changed;
+}
+
+Status PgJobStore::RequestCancel(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_RETURN_IF_ERROR(
+      db_->Exec("UPDATE jobs SET cancel_requested = TRUE WHERE id = $1", {{id}})
+          .status());
+  return db_->Exec("SELECT pg_notify($1, $2)", {{kChannel}, {id}}).status();
+}
+
+Status PgJobStore::AppendEvents(
+    const std::vector<std::pair<std::string, pb::JobEvent>>& events) {
+  if (events.empty()) return OkStatus();
+  std::map<std::string, std::vector<pb::JobEvent>> by_job;
+  for (const auto& [id, e] : events) by_job[id].push_back(e);
+  std::lock_guard<std::mutex> lock(mu_);
+  Transaction tx(db_.get());
+  MG_RETURN_IF_ERROR(tx.Begin());
+  for (auto& [id, list] : by_job) {
+    // The job row's counter numbers its events: one writer at a time per
+    // job, whichever replica it is.
+    MG_ASSIGN_OR_RETURN(
+        PgRows last,
+        db_->Exec("UPDATE jobs SET event_seq = event_seq + $2 WHERE id = $1 "
+                  "RETURNING event_seq",
+                  {{id}, PgInt(static_cast<int64_t>(list.size()))}));
+    if (last.size() == 0) continue;  // deleted meanwhile
+    int64_t seq = last.Int(0, 0) - static_cast<int64_t>(list.size());
+    std::string sql = "INSERT INTO events (job_id, seq, event) VALUES ";
+    std::vector<PgParam> params = {{id}};
+    for (size_t i = 0; i < list.size(); ++i) {
+      list[i].set_seq(++seq);
+      params.push_back(PgInt(seq));
+      params.push_back(PgParam::Bytes(list[i].SerializeAsString()));
+      sql += (i ? ", ($1, $" : "($1, $") + std::to_string(params.size() - 1) +
+             ", $" + std::to_string(params.size()) + ")";
+    }
+    MG_RETURN_IF_ERROR(db_->Exec(sql, params).status());
+  }
+  MG_RETURN_IF_ERROR(
+      db_->Exec("SELECT pg_notify($1, '')", {{kChannel}}).status());
+  return tx.Commit();
+}
+
+StatusOr<std::vector<pb::JobEvent>> PgJobStore::Events(const std::string& id,
+                                                       int64_t after_seq,
+                                                       int limit) {
+  std::lock_guard<std::mutex> lock(mu_);
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec("SELECT seq, event FROM events WHERE job_id = $1 AND seq > $2 "
+                "ORDER BY seq LIMIT $3",
+                {{id}, PgInt(after_seq), PgInt(limit)}));
+  std::vector<pb::JobEvent> out(rows.size());
+  for (int i = 0; i < rows.size(); ++i) {
+    if (!out[i].ParseFromString(rows.Bytes(i, 1))) {
+      return DataLossError("job store: unreadable event " + rows.Text(i, 0) +
+                           " of job " + id);
+    }
+    out[i].set_seq(rows.Int(i, 0));
+  }
+  return out;
+}
+
+void PgJobStore::Announce() {
+  {
+    std::lock_guard<std::mutex> lock(change_mu_);
+    ++generation_;
+  }
+  change_cv_.notify_all();
+}
+
+int64_t PgJobStore::WaitForChange(int64_t seen,
+                                  std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(change_mu_);
+  change_cv_.wait_for(lock, timeout, [&] { return generation_ != seen; });
+  return generation_;
+}
+
+void PgJobStore::ListenLoop() {
+  bool connected = true;
+  while (!stop_) {
+    if (!connected) {
+      std::this_thread::sleep_for(kListenPoll);
+      connected = listener_->Reconnect().ok() &&
+                  listener_->Exec(std::string("LISTEN ") + kChannel).ok();
+      if (connected) {
+        spdlog::info("job store: notifications reconnected");
+        Announce();  // whatever happened meanwhile: re-read
+      }
+      continue;
+    }
+    int fd = listener_->socket();
+    fd_set read;
+    FD_ZERO(&read);
+    FD_SET(fd, &read);
+    timeval tv{0, static_cast<suseconds_t>(
+                      std::chrono::microseconds(kListenPoll).count())};
+    if (select(fd + 1, &read, nullptr, nullptr, &tv) <= 0) continue;
+    StatusOr<int> n = listener_->ConsumeNotifications();
+    if (!n.ok()) {
+      spdlog::warn("{}; reconnecting", n.status().message());
+      connected = false;
+      continue;
+    }
+    if (*n > 0) Announce();
+  }
+}
+
+}  // namespace mg::server

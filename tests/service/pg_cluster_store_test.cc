@@ -1,0 +1,196 @@
+// The shared store's claims, leases and event log (server/store/
+// cluster_store.h) on a throw-away PostgreSQL, with two store instances
+// standing for two replicas.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <set>
+#include <thread>
+
+#include "server/store/pg_job_store.h"
+#include "tests/service/harness.h"
+#include "tests/service/postgres_server.h"
+
+namespace mg::testing {
+namespace {
+
+using server::JobRecord;
+using server::PgJobStore;
+
+constexpr int64_t kLeaseMs = 60'000;
+
+class PgClusterStore : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    MG_REQUIRE_POSTGRES(pg_);
+    url_ = pg_->NewDatabase();
+    a_ = OpenStore("replica-a");
+    b_ = OpenStore("replica-b");
+    ASSERT_TRUE(a_ && b_);
+  }
+  std::unique_ptr<PgJobStore> OpenStore(const std::string& replica) {
+    auto s = PgJobStore::Open(url_, replica);
+    EXPECT_TRUE(s.ok()) << s.status().ToString();
+    return s.ok() ? std::move(s).value() : nullptr;
+  }
+  void Queue(const std::string& id) {
+    JobRecord r;
+    r.job.set_id(id);
+    r.job.set_state(pb::QUEUED);
+    r.tenant = "t";
+    ASSERT_TRUE(a_->Insert(&r).ok());
+  }
+
+  std::unique_ptr<PostgresServer> pg_;
+  std::string url_;
+  std::unique_ptr<PgJobStore> a_, b_;
+};
+
+TEST_F(PgClusterStore, ReopeningKeepsTheSchemaVersion) {
+  a_.reset();
+  a_ = OpenStore("replica-a");  // finds version 1: migrates nothing
+  ASSERT_TRUE(a_);
+  Queue("x");
+  EXPECT_TRUE(b_->Get("x").ok());
+}
+
+TEST_F(PgClusterStore, ALiveReplicaNameIsRefused) {
+  ASSERT_TRUE(a_->RegisterReplica(kLeaseMs).ok());
+  auto twin = OpenStore("replica-a");
+  ASSERT_TRUE(twin);
+  Status s = twin->RegisterReplica(kLeaseMs);
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("replica-a"), std::string::npos) << s.message();
+  ASSERT_TRUE(a_->RetireReplica().ok());
+  EXPECT_TRUE(twin->RegisterReplica(kLeaseMs).ok());
+}
+
+TEST_F(PgClusterStore, ClaimsTheOldestQueuedJobOnce) {
+  Queue("first");
+  Queue("second");
+  auto got = a_->Claim(kLeaseMs);
+  ASSERT_TRUE(got.ok() && got->has_value()) << got.status().ToString();
+  EXPECT_EQ((*got)->job.id(), "first");
+  EXPECT_EQ((*got)->job.state(), pb::RUNNING);
+  EXPECT_EQ((*got)->job.replica(), "replica-a");
+  EXPECT_EQ((*got)->job.attempts(), 1);
+  auto next = b_->Claim(kLeaseMs);
+  ASSERT_TRUE(next.ok() && next->has_value());
+  EXPECT_EQ((*next)->job.id(), "second");
+  auto none = a_->Claim(kLeaseMs);
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
+  EXPECT_EQ(b_->Get("first")->job.replica(), "replica-a");
+}
+
+TEST_F(PgClusterStore, ConcurrentClaimsNeverShareAJob) {
+  constexpr int kJobs = 60;
+  for (int i = 0; i < kJobs; ++i) Queue("job" + std::to_string(i));
+  std::mutex mu;
+  std::multiset<std::string> claimed;
+  std::vector<std::thread> threads;
+  for (PgJobStore* store : {a_.get(), b_.get()}) {
+    threads.emplace_back([&, store] {
+      while (true) {
+        auto got = store->Claim(kLeaseMs);
+        ASSERT_TRUE(got.ok()) << got.status().ToString();
+        if (!got->has_value()) return;
+        std::lock_guard<std::mutex> lock(mu);
+        claimed.insert((*got)->job.id());
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(claimed.size(), static_cast<size_t>(kJobs));
+  EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(),
+            static_cast<size_t>(kJobs));
+}
+
+TEST_F(PgClusterStore, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
+  Queue("j");
+  auto got = a_->Claim(/*lease_ms=*/1);
+  ASSERT_TRUE(got.ok() && got->has_value());
+  JobRecord stale = **got;
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto requeued = b_->RequeueExpired(/*max_crashes=*/3);
+  ASSERT_TRUE(requeued.ok());
+  ASSERT_EQ(requeued->size(), 1u);
+  EXPECT_EQ((*requeued)[0].job.state(), pb::QUEUED);
+  EXPECT_EQ((*requeued)[0].job.crashes(), 1);
+
+  auto resumed = b_->Claim(kLeaseMs);
+  ASSERT_TRUE(resumed.ok() && resumed->has_value());
+  EXPECT_EQ((*resumed)->job.attempts(), 2);
+  // The first replica's late commit must not overwrite the new run.
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
+  auto renewed = a_->Renew({"j"}, kLeaseMs);
+  ASSERT_TRUE(renewed.ok());
+  EXPECT_FALSE((*renewed)[0].held);
+  JobRecord run = **resumed;
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(b_->Update(run).ok());
+  EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_F(PgClusterStore, CrashesAcrossReplicasQuarantineAtTheLimit) {
+  Queue("poison");
+  for (int crash = 1; crash <= 2; ++crash) {
+    PgJobStore* runner = crash % 2 ? a_.get() : b_.get();
+    ASSERT_TRUE(runner->Claim(1)->has_value());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    auto changed = a_->RequeueExpired(/*max_crashes=*/2);
+    ASSERT_TRUE(changed.ok());
+    ASSERT_EQ(changed->size(), 1u);
+    EXPECT_EQ((*changed)[0].job.crashes(), crash);
+  }
+  auto job = a_->Get("poison");
+  EXPECT_EQ(job->job.state(), pb::FAILED);
+  EXPECT_EQ(job->job.error_code(), pb::JOB_ERROR_CRASH_LOOP);
+}
+
+TEST_F(PgClusterStore, ADrainHandBackIsNoCrash) {
+  Queue("j");
+  JobRecord r = **a_->Claim(kLeaseMs);
+  r.job.set_state(pb::QUEUED);
+  ASSERT_TRUE(a_->Update(r).ok());
+  auto again = b_->Claim(kLeaseMs);
+  ASSERT_TRUE(again->has_value());
+  EXPECT_EQ((*again)->job.crashes(), 0);
+  EXPECT_EQ((*again)->job.replica(), "replica-b");
+}
+
+TEST_F(PgClusterStore, CancelRequestsReachTheLeaseHolder) {
+  Queue("j");
+  ASSERT_TRUE(a_->Claim(kLeaseMs)->has_value());
+  int64_t seen = a_->WaitForChange(-1, std::chrono::milliseconds(0));
+  ASSERT_TRUE(b_->RequestCancel("j").ok());
+  EXPECT_NE(a_->WaitForChange(seen, std::chrono::seconds(5)), seen)
+      << "no notification";
+  auto checks = a_->Renew({"j"}, kLeaseMs);
+  ASSERT_TRUE(checks.ok());
+  ASSERT_EQ(checks->size(), 1u);
+  EXPECT_TRUE((*checks)[0].held);
+  EXPECT_TRUE((*checks)[0].cancel_requested);
+}
+
+TEST_F(PgClusterStore, EventSequencesContinueAcrossReplicas) {
+  Queue("j");
+  pb::JobEvent e;
+  e.set_kind(pb::PROGRESS);
+  ASSERT_TRUE(a_->AppendEvents({{"j", e}, {"j", e}}).ok());
+  e.set_kind(pb::STATE);
+  e.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(b_->AppendEvents({{"j", e}}).ok());
+  auto events = a_->Events("j", 0, 100);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ((*events)[i].seq(), i + 1);
+  EXPECT_EQ((*events)[2].state(), pb::SUCCEEDED);
+  auto after = b_->Events("j", 2, 100);
+  ASSERT_EQ(after->size(), 1u);
+  EXPECT_EQ((*after)[0].seq(), 3);
+}
+
+}  // namespace
+}  // namespace mg::testing
