@@ -21,7 +21,8 @@ int Info(const std::string& path) {
   std::printf("  image channels   %d\n", a.image_channels);
   std::printf("  w_dim / z_dim    %d / %d\n", a.w_dim, a.z_dim);
   std::printf("  W+ rows          %d\n", a.num_ws);
-  std::printf("  mapping layers   %d\n", a.mapping_layers);
+  std::printf("  mapping layers   %d (hidden width %d)\n", a.mapping_layers,
+              a.mapping_width);
   std::printf("  channels         ");
   for (size_t b = 0; b < a.block_channels.size(); ++b) {
     std::printf("%s%d:%d", b ? ", " : "", 4 << b, a.block_channels[b]);

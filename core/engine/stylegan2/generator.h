@@ -24,6 +24,7 @@ struct Architecture {
   int z_dim = 0;                    // e.g. 512
   int image_channels = 0;           // e.g. 9
   int mapping_layers = 0;           // e.g. 8
+  int mapping_width = 0;            // inner dense width (docs/model-format.md)
   std::vector<int> block_channels;  // per resolution 4, 8, ..., e.g. 512..128
   std::vector<int> noise_resolutions;  // per noisy layer i, e.g. 4,8,8,...,256
   int64_t parameter_count = 0;

@@ -31,7 +31,8 @@ Architecture RandomArchitecture(const RandomGeneratorConfig& c) {
   a.resolution = 4 << (blocks - 1);
   a.num_ws = 2 * blocks;
   a.w_dim = c.w_dim > 0 ? c.w_dim : c.max_channels;
-  a.z_dim = a.w_dim;
+  a.z_dim = c.z_dim > 0 ? c.z_dim : a.w_dim;
+  a.mapping_width = c.mapping_width > 0 ? c.mapping_width : a.w_dim;
   a.image_channels = c.image_channels;
   a.mapping_layers = c.mapping_layers;
   for (int b = 0; b < blocks; ++b) {

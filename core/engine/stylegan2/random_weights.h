@@ -15,6 +15,8 @@ struct RandomGeneratorConfig {
   int max_channels = 512;
   int fmaps_base = 0;  // 0: 64 * max_channels; channels(r) = min(base/r, max)
   int w_dim = 0;       // 0: max_channels
+  int z_dim = 0;       // 0: w_dim
+  int mapping_width = 0;  // hidden mapping width; 0: w_dim
   int image_channels = 9;
   int mapping_layers = 8;
   uint64_t seed = 0;

@@ -84,21 +84,35 @@ StatusOr<Architecture> InferArchitecture(const StateDict& state) {
   arch.resolution = 4 << (blocks - 1);
   arch.num_ws = 2 * blocks;
 
+  // The mapping runs z -> hidden -> ... -> hidden -> w: dense0 reads z,
+  // the last dense writes w, every inner width is the hidden one. w is also
+  // the width of w_avg and the input of every style affine.
+  const int last = arch.mapping_layers - 1;
+  auto dense = [](int i) { return "mapping.dense" + std::to_string(i); };
   Vote w_dim(state);
   w_dim.Add("truncation.w_avg", 0);
-  for (int i = 0; i < arch.mapping_layers; ++i) {
-    w_dim.Add("mapping.dense" + std::to_string(i) + ".fc.weight", 0);
-    if (i > 0) w_dim.Add("mapping.dense" + std::to_string(i) + ".fc.weight", 1);
-    w_dim.Add("mapping.dense" + std::to_string(i) + ".bias", 0);
-  }
+  w_dim.Add(dense(last) + ".fc.weight", 0);
+  w_dim.Add(dense(last) + ".bias", 0);
   for (int i = 0; i < 2 * blocks - 1; ++i) AddStyleVotes(w_dim, LayerName(i));
   for (int b = 0; b < blocks; ++b) AddStyleVotes(w_dim, OutputName(b));
   MG_ASSIGN_OR_RETURN(arch.w_dim, w_dim.Result("w_dim"));
 
   Vote z_dim(state);
-  z_dim.Add("mapping.dense0.fc.weight", 1);
+  z_dim.Add(dense(0) + ".fc.weight", 1);
   auto z = z_dim.Result("z_dim");
   arch.z_dim = z.ok() ? *z : arch.w_dim;
+
+  if (last == 0) {
+    arch.mapping_width = arch.w_dim;  // no hidden layer
+  } else {
+    Vote hidden(state);
+    for (int i = 0; i < last; ++i) {
+      hidden.Add(dense(i) + ".fc.weight", 0);
+      hidden.Add(dense(i) + ".bias", 0);
+      hidden.Add(dense(i + 1) + ".fc.weight", 1);
+    }
+    MG_ASSIGN_OR_RETURN(arch.mapping_width, hidden.Result("mapping width"));
+  }
 
   Vote image_channels(state);
   for (int b = 0; b < blocks; ++b) {
@@ -159,8 +173,10 @@ std::vector<KeySpec> ExpectedLayout(const Architecture& a) {
   const int64_t rgb = a.image_channels;
   for (int i = 0; i < a.mapping_layers; ++i) {
     const std::string name = "mapping.dense" + std::to_string(i);
-    specs.push_back({name + ".fc.weight", {w, i == 0 ? a.z_dim : w}, true});
-    specs.push_back({name + ".bias", {w}, true});
+    const int64_t in = i == 0 ? a.z_dim : a.mapping_width;
+    const int64_t out = i + 1 == a.mapping_layers ? w : a.mapping_width;
+    specs.push_back({name + ".fc.weight", {out, in}, true});
+    specs.push_back({name + ".bias", {out}, true});
   }
   specs.push_back({"truncation.w_avg", {w}, false});
   auto style = [&](const std::string& name, int64_t cin) {

@@ -1,4 +1,4 @@
-// The public materialgan.pth layout (checkpoint.md §1.3): architecture
+// The public materialgan.pth layout (docs/model-format.md): architecture
 // inference from tensor shapes, the expected key/shape table of an
 // architecture, and validation with errors naming key and shapes.
 #pragma once
@@ -18,9 +18,11 @@ struct KeySpec {
 };
 
 // The number of synthesis blocks (resolution 4 .. 4 * 2^(n-1)) and
-// channels, w_dim, z_dim, image channels and mapping depth, each taken by a
-// majority vote over the tensors that carry it, so that one wrong shape is
-// reported against its own key.
+// channels, w_dim, z_dim, mapping width, image channels and mapping depth,
+// each taken by a majority vote over the tensors that carry it, so that one
+// wrong shape is reported against its own key. z comes from dense0's input,
+// the mapping width from the inner dense layers, w from the last dense
+// layer, w_avg and the style affines.
 StatusOr<Architecture> InferArchitecture(const StateDict& state);
 
 // Every key the file must contain (131 at 256^2), in registration order.
