@@ -1,4 +1,6 @@
-// SHA-256 (FIPS 180-4) of byte strings and files, as lowercase hex.
+// SHA-256 (FIPS 180-4) of byte strings and files, as lowercase hex; the
+// one implementation for the engine (model manifests) and the server
+// (upload digests, result-cache keys).
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,7 @@ class Sha256 {
  public:
   Sha256();
   void Update(const void* data, size_t size);
+  void Update(const std::string& s) { Update(s.data(), s.size()); }
   std::string HexDigest();  // finalises; call once
 
  private:

@@ -1,7 +1,7 @@
 #include "server/jobs/cache_key.h"
 
+#include "core/engine/sha256.h"
 #include "server/jobs/job_options.h"
-#include "server/util/sha256.h"
 
 namespace mg::server {
 namespace {
