@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 namespace mg::bench {
@@ -10,12 +11,16 @@ namespace {
 
 // The public code: a fresh Adam every step, lr 0.02, 1000 iterations,
 // 80-iteration trials of both starts, the winner rerun from scratch.
+// (core/engine/optim/defaults.h kPublicDefaults).
 ReconstructOptions PublicOptions() {
   ReconstructOptions o;
   o.init = InitMode::kPublic;
-  o.optimizer = OptimizerMode::kPublicFreshAdam;
-  o.lr = 0.02;
-  o.iterations = 1000;
+  o.optimizer = kPublicDefaults.optimizer;
+  o.lr = kPublicDefaults.lr;
+  o.iterations = kPublicDefaults.iterations;
+  o.trial_iterations = kPublicDefaults.trial_iterations;
+  o.refine_iterations = kPublicDefaults.refine_iterations;
+  o.refine_lr = kPublicDefaults.refine_lr;
   o.public_mode = true;
   return o;
 }
@@ -24,8 +29,9 @@ ReconstructOptions PublicOptions() {
 ReconstructOptions PaperOptions() {
   ReconstructOptions o = PublicOptions();
   o.init = InitMode::kPaper;
-  o.lr = 0.01;
-  o.iterations = 2000;
+  o.optimizer = kPaperDefaults.optimizer;
+  o.lr = kPaperDefaults.lr;
+  o.iterations = kPaperDefaults.iterations;
   return o;
 }
 
@@ -76,6 +82,66 @@ std::vector<BenchConfig> StandardConfigs() {
   return c;
 }
 
+namespace {
+
+Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
+  const size_t eq = modifier.find('=');
+  const std::string key = modifier.substr(0, eq);
+  const std::string value =
+      eq == std::string::npos ? "" : modifier.substr(eq + 1);
+  auto bad = [&] {
+    return InvalidArgumentError(
+        "config modifier '" + modifier +
+        "': expected optimizer=adam|public, "
+        "schedule=alternate|joint|sequential, phase-steps=N, lr=X, trials=N, "
+        "min=N, max=N, window=N, tol=X or vgg-views=N");
+  };
+  if (key == "schedule") {
+    if (value == "alternate") {
+      o.schedule = PhaseSchedule::kAlternate;
+    } else if (value == "joint") {
+      o.schedule = PhaseSchedule::kJoint;
+    } else if (value == "sequential") {
+      o.schedule = PhaseSchedule::kSequential;
+    } else {
+      return bad();
+    }
+    return OkStatus();
+  }
+  if (key == "optimizer") {
+    if (value != "adam" && value != "public") return bad();
+    o.optimizer = value == "adam" ? OptimizerMode::kAdam
+                                  : OptimizerMode::kPublicFreshAdam;
+    return OkStatus();
+  }
+  char* end = nullptr;
+  const double x = std::strtod(value.c_str(), &end);
+  if (value.empty() || *end != '\0' || !(x >= 0)) return bad();
+  const int n = static_cast<int>(std::lround(x));
+  if (key == "lr") {
+    o.lr = x;
+  } else if (key == "trials") {
+    o.trial_iterations = n;
+  } else if (key == "min") {
+    o.min_iterations = n;
+  } else if (key == "max") {
+    o.max_iterations = n;
+  } else if (key == "window") {
+    o.window = n;
+  } else if (key == "tol") {
+    o.rel_tolerance = x;
+  } else if (key == "phase-steps") {
+    o.phase_steps = n;
+  } else if (key == "vgg-views") {
+    o.vgg_views = n;
+  } else {
+    return bad();
+  }
+  return OkStatus();
+}
+
+}  // namespace
+
 StatusOr<std::vector<BenchConfig>> SelectConfigs(const std::string& names) {
   auto all = StandardConfigs();
   if (names.empty()) return all;
@@ -83,16 +149,28 @@ StatusOr<std::vector<BenchConfig>> SelectConfigs(const std::string& names) {
   std::stringstream ss(names);
   std::string name;
   while (std::getline(ss, name, ',')) {
+    // "base+key=value+...": a standard config with options changed, for
+    // measuring one lever against its base in the same run.
+    std::stringstream parts(name);
+    std::string base;
+    std::getline(parts, base, '+');
     auto it = std::find_if(all.begin(), all.end(), [&](const BenchConfig& b) {
-      return b.name == name;
+      return b.name == base;
     });
     if (it == all.end()) {
       std::string known;
       for (const auto& b : all) known += (known.empty() ? "" : ", ") + b.name;
-      return InvalidArgumentError("unknown config '" + name +
+      return InvalidArgumentError("unknown config '" + base +
                                   "' (known: " + known + ")");
     }
-    out.push_back(*it);
+    BenchConfig config = *it;
+    config.name = name;
+    std::string modifier;
+    while (std::getline(parts, modifier, '+')) {
+      MG_RETURN_IF_ERROR(ApplyModifier(modifier, config.options));
+      config.description += "; " + modifier;
+    }
+    out.push_back(config);
   }
   return out;
 }

@@ -25,6 +25,10 @@ std::vector<BenchConfig> StandardConfigs();
 void ScaleIterations(ReconstructOptions& options, double scale);
 
 // Comma-separated names -> configs (empty = all); unknown names are errors.
+// A name may carry modifiers, "adaptive+optimizer=public+lr=0.04": the base
+// config with those options changed (optimizer, schedule, phase-steps,
+// lr, trials, min, max, window, tol, vgg-views), named by the whole string in
+// bench.json.
 StatusOr<std::vector<BenchConfig>> SelectConfigs(const std::string& names);
 
 }  // namespace mg::bench

@@ -38,7 +38,11 @@ Options:
   --scenes LIST      e.g. manifold-1,diffuse,glossy,metallic,normals,
                      stochastic,cards-blue
   --configs LIST     public,public-persistent,public-novgg,paper,
-                     paper-persistent,adaptive,adaptive-novgg,perpixel
+                     paper-persistent,adaptive,adaptive-novgg,perpixel;
+                     NAME+key=value+... changes options of NAME (e.g.
+                     adaptive+lr=0.05+schedule=joint; keys: optimizer,
+                     schedule, phase-steps, lr, trials, min, max, window,
+                     tol, vgg-views)
   --snapshot-every N steps between error points
   --device D         throughput device (cpu, cuda)
   --budget-s S       throughput: skip jobs that would not fit
