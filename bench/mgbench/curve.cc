@@ -23,7 +23,7 @@ double Since(Clock::time_point t0) {
 class StepCounter : public ProgressSink {
  public:
   void OnProgress(const ProgressEvent& e) override {
-    if (e.message.empty() && e.stage != "prepare" && e.stage != "done") ++steps;
+    if (e.kind == ProgressKind::kStep) ++steps;
   }
   int steps = 0;
 };

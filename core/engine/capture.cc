@@ -30,19 +30,4 @@ Capture Capture::Select(const std::vector<int64_t>& indices) const {
   return out;
 }
 
-torch::Tensor ResampleImages(const torch::Tensor& images, int64_t res) {
-  const int64_t h = images.size(-2), w = images.size(-1);
-  if (h == res && w == res) return images;
-  if (h >= res && w >= res) {
-    // Area (box) filter: exact averaging of the covered source pixels.
-    return torch::adaptive_avg_pool2d(images, {res, res});
-  }
-  namespace F = torch::nn::functional;
-  auto up = F::interpolate(images, F::InterpolateFuncOptions()
-                                       .size(std::vector<int64_t>{res, res})
-                                       .mode(torch::kBicubic)
-                                       .align_corners(false));
-  return up.clamp(0, 1);
-}
-
 }  // namespace mg

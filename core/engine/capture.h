@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/engine/resample.h"  // ResampleImages, used with captures
+
 namespace mg {
 
 // Flash and camera geometry of N views, world frame of docs/maps.md, in cm.
@@ -29,9 +31,5 @@ struct Capture {
   int64_t resolution() const { return images.size(-1); }
   Capture Select(const std::vector<int64_t>& indices) const;
 };
-
-// Resamples photos [N,3,H,W] to res x res: box filter when shrinking by an
-// integer factor, antialiased bicubic otherwise (clamped to [0,1]).
-torch::Tensor ResampleImages(const torch::Tensor& images, int64_t res);
 
 }  // namespace mg

@@ -6,10 +6,10 @@
 #include <set>
 
 #include "core/engine/optim/pixel_maps.h"
-#include "core/engine/stylegan2/random_weights.h"
 #include "core/engine/svbrdf_maps.h"
 #include "core/io/capture_io.h"
 #include "tests/optim/test_scene.h"
+#include "tests/optim/tiny_model.h"
 
 namespace mg {
 namespace {
@@ -18,20 +18,7 @@ using testing::ProceduralMaps;
 using testing::RenderedCapture;
 using testing::Rmse;
 using testing::SevenLights;
-
-Model TinyModel(uint64_t seed) {
-  stylegan2::RandomGeneratorConfig cfg;
-  cfg.resolution = 32;
-  cfg.max_channels = 32;
-  cfg.mapping_layers = 2;
-  cfg.seed = seed;
-  Model m;
-  m.generator =
-      stylegan2::Generator::FromStateDict(stylegan2::RandomStateDict(cfg))
-          .value();
-  m.generator_sha256 = "tiny" + std::to_string(seed);
-  return m;
-}
+using testing::TinyModel;
 
 // Maps of a random latent and noise of `model`, as the optimiser clamps them.
 torch::Tensor GroundTruthMaps(const Model& model, int64_t seed) {
@@ -215,6 +202,7 @@ TEST(Reconstruct, PerPixelOnCardsBlueFitsFarBetterThanTheConstantStart) {
   o.method = Method::kPerPixel;
   o.iterations = 150;
   o.working_resolution = 64;
+  o.refine_resolutions = {0};  // scored at the working size
   auto result = Reconstruct(*capture, nullptr, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   auto targets = ResampleImages(capture->images, 64);

@@ -19,12 +19,14 @@ CLI::Transformer Choice(const std::map<std::string, T>& m) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Reconstruct SVBRDF maps (MaterialGAN or per-pixel) from a "
-               "registered capture"};
+  CLI::App app{
+      "Reconstruct SVBRDF maps (MaterialGAN or per-pixel) from a "
+      "registered capture"};
   std::string capture_dir, model_path, out_dir, method_name;
   std::string init_name = "adaptive";
-  int iterations = 0, resolution = 256, threads = 0;
-  bool adaptive = false, public_mode = false;
+  int iterations = 0, resolution = 0, threads = 0;
+  bool adaptive = false, public_mode = false, dry_run = false;
+  std::vector<int> refine;
   mg::ReconstructOptions o;
   std::string optimizer_name = "adam", schedule_name = "alternate";
   app.add_option("--capture", capture_dir, "capture folder or JSON")
@@ -34,19 +36,29 @@ int main(int argc, char** argv) {
   app.add_option("--method", method_name,
                  "materialgan|perpixel (default: materialgan with --model)")
       ->check(CLI::IsMember({"materialgan", "perpixel"}));
-  app.add_option("--init", init_name,
-                 "adaptive|paper|public|mean|specular (materialgan), "
-                 "const|random (perpixel)")
-      ->check(CLI::IsMember({"adaptive", "paper", "public", "mean",
-                             "specular", "random", "const"}));
+  std::vector<std::string> init_names;
+  std::string init_help = "start selection:";
+  for (const auto& m : mg::InitModes()) {
+    init_names.push_back(m.name);
+    init_help += std::string("\n  ") + m.name + ": " + m.description;
+  }
+  app.add_option("--init", init_name, init_help)
+      ->check(CLI::IsMember(init_names));
   app.add_option("--iterations", iterations,
                  "main-run steps per start (default: adaptive stopping)");
   app.add_flag("--adaptive", adaptive, "stop when the loss stops improving");
   app.add_option("--max-iterations", o.max_iterations, "adaptive cap");
   app.add_option("--min-iterations", o.min_iterations, "adaptive floor");
   app.add_option("--time-budget", o.time_budget_s, "seconds (0 = none)");
-  app.add_option("--resolution", resolution, "output resolution")
-      ->check(CLI::IsMember({256, 512, 1024}));
+  app.add_option("--resolution", resolution,
+                 "output resolution: refine by doublings up to it (default: "
+                 "the photos' size, at most 1024)");
+  app.add_option("--refine", refine,
+                 "refinement resolutions, e.g. 512,1024; 0 = none (default: "
+                 "doublings up to the photos' size, at most 1024)")
+      ->delimiter(',');
+  app.add_flag("--dry-run", dry_run,
+               "print the plan and its estimated cost, run nothing");
   app.add_option("--working-resolution", o.working_resolution,
                  "per-pixel working size (materialgan: the generator's)");
   app.add_option("--holdout", o.holdout, "leave the last K photos out");
@@ -82,12 +94,7 @@ int main(int argc, char** argv) {
     method_name = model_path.empty() ? "perpixel" : "materialgan";
   o.method = method_name == "perpixel" ? mg::Method::kPerPixel
                                        : mg::Method::kMaterialGan;
-  static const std::map<std::string, mg::InitMode> kInit = {
-      {"adaptive", mg::InitMode::kAdaptive}, {"paper", mg::InitMode::kPaper},
-      {"public", mg::InitMode::kPublic},     {"mean", mg::InitMode::kMean},
-      {"specular", mg::InitMode::kSpecular}, {"random", mg::InitMode::kRandom},
-      {"const", mg::InitMode::kConst}};
-  o.init = kInit.at(init_name);
+  o.init = *mg::ParseInitMode(init_name);
   if (o.method == mg::Method::kPerPixel && o.init != mg::InitMode::kRandom)
     o.init = mg::InitMode::kConst;
   o.optimizer = optimizer_name == "public" ? mg::OptimizerMode::kPublicFreshAdam
@@ -97,13 +104,17 @@ int main(int argc, char** argv) {
                                                : mg::PhaseSchedule::kAlternate;
   if (public_mode) {
     o.public_mode = true;
-    o.optimizer = mg::OptimizerMode::kPublicFreshAdam;
+    o.optimizer = mg::kPublicDefaults.optimizer;
+    o.lr = mg::kPublicDefaults.lr;
+    o.trial_iterations = mg::kPublicDefaults.trial_iterations;
+    o.refine_iterations = mg::kPublicDefaults.refine_iterations;
+    o.refine_lr = mg::kPublicDefaults.refine_lr;
     if (o.method == mg::Method::kMaterialGan) o.init = mg::InitMode::kPublic;
-    if (iterations <= 0) iterations = 1000;
+    if (iterations <= 0) iterations = mg::kPublicDefaults.iterations;
   }
   o.iterations = adaptive ? 0 : iterations;
-  for (int r : {512, 1024})
-    if (r <= resolution) o.refine_resolutions.push_back(r);
+  o.refine_resolutions = refine;
+  o.output_resolution = resolution;
   if (o.cache_dir.empty()) o.cache_dir = out_dir + "/.cache";
 
   auto capture = mg::LoadCapture(capture_dir);
@@ -115,11 +126,20 @@ int main(int argc, char** argv) {
   if (!model_path.empty()) {
     auto loaded = mg::LoadModel(model_path);
     if (!loaded.ok()) {
-      std::fprintf(stderr, "mgrecon: %s\n",
-                   loaded.status().ToString().c_str());
+      std::fprintf(stderr, "mgrecon: %s\n", loaded.status().ToString().c_str());
       return 2;
     }
     model = std::move(loaded).value();
+  }
+  if (dry_run) {
+    auto plan = mg::BuildPlan(
+        o, mg::FactsFor(*capture, model_path.empty() ? nullptr : &model, o));
+    if (!plan.ok()) {
+      std::fprintf(stderr, "mgrecon: %s\n", plan.status().ToString().c_str());
+      return 2;
+    }
+    std::printf("%s", plan->ToText().c_str());
+    return 0;
   }
   mg::ProgressPrinter printer;
   auto result = mg::Reconstruct(*capture, model_path.empty() ? nullptr : &model,

@@ -29,19 +29,18 @@ ProgressPrinter::ProgressPrinter(int every)
     : tty_(isatty(fileno(stderr))), every_(every) {}
 
 void ProgressPrinter::OnProgress(const ProgressEvent& e) {
-  if (e.stage == "done") {
+  if (e.kind == ProgressKind::kDone) {
     if (tty_) std::fputc('\n', stderr);
     return;
   }
-  if (!e.message.empty() && e.iteration == 0) {
+  if (e.kind == ProgressKind::kStage) {
     std::fprintf(stderr, "%s%s: %s\n", tty_ ? "\r" : "", e.stage.c_str(),
                  e.message.c_str());
     return;
   }
-  if (!e.message.empty()) {
-    std::fprintf(stderr, "%swarning: %s (%s iteration %d)\n",
-                 tty_ ? "\n" : "", e.message.c_str(), e.stage.c_str(),
-                 e.iteration);
+  if (e.kind == ProgressKind::kWarning) {
+    std::fprintf(stderr, "%swarning: %s (%s iteration %d)\n", tty_ ? "\n" : "",
+                 e.message.c_str(), e.stage.c_str(), e.iteration);
     return;
   }
   const bool stage_end = e.iteration == e.budget;

@@ -7,7 +7,7 @@
 
 #include <vector>
 
-#include "core/engine/optim/reconstruct.h"
+#include "core/engine/optim/modes.h"
 
 namespace mg {
 

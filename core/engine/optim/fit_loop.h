@@ -1,6 +1,7 @@
 // The optimisation loop shared by the latent and per-pixel methods: phase
-// schedule, Adam per variable group, non-finite guard with rollback and step
-// halving, adaptive stopping, progress, cancellation and checkpoints.
+// schedule, Adam per variable group, a guarded step (non-finite rollback and
+// step halving), the step's record (history, progress, snapshots), the stop
+// test (fit_stop.h) and checkpoints (fit_checkpoint.h).
 #pragma once
 
 #include <torch/types.h>
@@ -11,11 +12,19 @@
 #include <vector>
 
 #include "core/engine/optim/adam.h"
-#include "core/engine/optim/reconstruct.h"
+#include "core/engine/optim/modes.h"
+#include "core/engine/optim/work_ledger.h"
 #include "core/engine/progress.h"
 #include "core/engine/status.h"
 
 namespace mg {
+
+// One optimiser step of one start, as the history keeps it.
+struct LossRecord {
+  std::string stage, start, phase;
+  int resolution = 0, iteration = 0;
+  double mse = 0, vgg = 0, total = 0, seconds = 0;
+};
 
 enum class Phase { kWPlus, kNoise, kJoint, kPixels };
 const char* PhaseName(Phase phase);
@@ -39,6 +48,7 @@ struct FitProblem {
   Phase single_phase = Phase::kJoint;        // used when no W+/noise split
   bool alternates = false;              // latent problems follow the schedule
   std::function<torch::Tensor()> maps;  // [B,9,R,R] current, for snapshots
+  WorkKind work = WorkKind::kLatent;    // which ETA rate its steps time
 };
 
 struct FitSettings {
@@ -66,13 +76,9 @@ struct FitContext {
   CancelToken* cancel = nullptr;
   std::vector<LossRecord>* history = nullptr;
   std::chrono::steady_clock::time_point job_start;
-  // The ETA counts work in steps of one start at `working_resolution`: a
-  // step costs batch x (resolution / working_resolution)^2 of them.
-  double planned_work = 0;  // whole job
-  double done_work = 0;
+  WorkLedger work;  // the ETA's planned and done work (work_ledger.h)
   int working_resolution = 0;
   int done_steps = 0;
-  double step_seconds_sum = 0;
   int nonfinite_events = 0;
   // Test hook: poisons the loss at these global step numbers.
   std::vector<int> inject_nan_at;

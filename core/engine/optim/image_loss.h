@@ -1,6 +1,7 @@
 // Loss of renders against the target photos: MSE in the gamma-encoded space
-// plus lambda times the VGG feature loss (public form, fact sheet §5.1):
-// (1/M) sum_j w_j^2 sum (F_j(render) - F_j(target))^2, M = N * sum_j |F_j|.
+// plus lambda times the VGG feature loss (public form, docs/model-format.md
+// §5.1): (1/M) sum_j w_j^2 sum (F_j(render) - F_j(target))^2, M = N * sum_j
+// |F_j|.
 #pragma once
 
 #include <torch/types.h>
@@ -32,13 +33,12 @@ class ImageLoss {
             ImageLossOptions options);
 
   // renders_linear: [B,N,3,R,R] before clamp/gamma. Per-start terms [B].
-  LossTerms operator()(const torch::Tensor& renders_linear,
-                       Phase phase) const;
+  LossTerms operator()(const torch::Tensor& renders_linear, Phase phase) const;
 
   bool uses_vgg() const { return vgg_ != nullptr && options_.vgg_weight > 0; }
 
  private:
-  torch::Tensor targets_;                       // [N,3,R,R]
+  torch::Tensor targets_;  // [N,3,R,R]
   std::shared_ptr<Vgg19Features> vgg_;
   std::vector<torch::Tensor> target_features_;  // computed once per job
   int64_t feature_count_ = 0;                   // sum_j |F_j| per image

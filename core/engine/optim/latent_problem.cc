@@ -27,9 +27,13 @@ LatentProblem::LatentProblem(const stylegan2::Generator& generator,
   }
   problem_.groups.push_back({"wplus", {wplus_}, {Phase::kWPlus}});
   problem_.groups.push_back({"noise", noise_, {Phase::kNoise}});
-  const int64_t batch = static_cast<int64_t>(starts.size());
   if (optimize_light) {
-    light_ = light_power.view({1, 3}).repeat({batch, 1}).detach().clone();
+    std::vector<torch::Tensor> lights;
+    for (const auto& s : starts)
+      lights.push_back((s.light_power.defined() ? s.light_power : light_power)
+                           .to(light_power.options())
+                           .view({1, 3}));
+    light_ = torch::cat(lights, 0).detach().clone();
     light_.set_requires_grad(true);
     problem_.groups.push_back(
         {"light", {light_}, {Phase::kWPlus, Phase::kNoise}});
@@ -62,6 +66,7 @@ LatentStart LatentProblem::Extract(int64_t b) const {
   s.wplus = wplus_.detach().narrow(0, b, 1).clone();
   for (const auto& n : noise_)
     s.noise.push_back(n.detach().narrow(0, b, 1).clone());
+  if (light_.defined()) s.light_power = LightPower(b);
   return s;
 }
 

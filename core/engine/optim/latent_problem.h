@@ -19,11 +19,14 @@ struct LatentStart {
   std::string name;                  // "mean", "specular", "random"
   torch::Tensor wplus;               // [1,L,w]
   std::vector<torch::Tensor> noise;  // per noisy layer [1,1,r,r]
+  torch::Tensor light_power;         // [3] carried from a trial; undefined =
+                                     // the problem's initial light
 };
 
 class LatentProblem {
  public:
-  // light_power: initial [3]; optimised per start when optimize_light.
+  // light_power: initial [3] for starts that carry none; optimised per start
+  // when optimize_light.
   LatentProblem(const stylegan2::Generator& generator,
                 const FlashRenderer& renderer, const ImageLoss& loss,
                 const std::vector<LatentStart>& starts,
@@ -32,7 +35,8 @@ class LatentProblem {
   FitProblem& problem() { return problem_; }
   // [B,9,R,R] clamped encoded maps; gradients reach the groups `phase` steps.
   torch::Tensor Maps(Phase phase = Phase::kJoint) const;
-  LatentStart Extract(int64_t b) const;       // detached copy of one start
+  // Detached copy of one start, with its light when optimised.
+  LatentStart Extract(int64_t b) const;
   torch::Tensor LightPower(int64_t b) const;  // [3]
   std::string start_names() const;
 

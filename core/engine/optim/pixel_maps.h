@@ -19,7 +19,7 @@ class PixelMaps {
   torch::Tensor& variable() { return variable_; }  // leaf, requires grad
   torch::Tensor Encoded() const;                   // [1,9,R,R] in range
 
-  // Public inits (fact sheet §7.3): "random" (seeded) and "const".
+  // Public inits (docs/model-format.md §7.3): "random" (seeded) and "const".
   static torch::Tensor RandomInit(int64_t res, torch::TensorOptions opts);
   static torch::Tensor ConstInit(int64_t res, torch::TensorOptions opts);
   // The project's constant start: roughness v = 0.5 (r = 0.22) so the

@@ -1,0 +1,70 @@
+// The schedules' numbers in one place: the project default (`adaptive`,
+// chosen by measurement, docs/benchmarks.md), the public code's and the
+// paper's. ReconstructOptions starts from kAdaptiveDefaults; the plan
+// builders (plan_builders.cc) and mgrecon --public / mgbench read the others.
+#pragma once
+
+#include "core/engine/optim/modes.h"
+
+namespace mg {
+
+struct ScheduleDefaults {
+  OptimizerMode optimizer;
+  double lr;
+  int iterations;        // main-fit steps per start; 0 = adaptive stopping
+  int trial_iterations;  // start trials (adaptive, public)
+  // Adaptive stopping: at least min, at most max steps; stop when a phase's
+  // best loss over its last `window` steps improved by less than
+  // rel_tolerance of the loss `window` same-phase steps before.
+  int min_iterations, max_iterations;
+  double rel_tolerance;
+  int window;
+  // Steps an adaptive main fit is planned at for ETAs and admission (it
+  // ends between min and max).
+  int expected_iterations;
+  int vgg_views;  // views per step for the VGG term (0 = all)
+  // Refinement stages (per-pixel, MSE only, persistent Adam).
+  int refine_iterations;
+  double refine_lr;
+};
+
+// Persistent Adam at lr 0.1: in the quick matrix it reached the public
+// schedule's final held-out error in 20-60 of that schedule's 108 steps;
+// lr 0.02 took 75 or never did (docs/benchmarks.md, "Choosing the default").
+inline constexpr ScheduleDefaults kAdaptiveDefaults = {
+    OptimizerMode::kAdam, 0.1, 0, 80, 100, 1000, 1e-3, 50, 400, 0, 20, 0.01};
+// The public code (docs/model-format.md): fresh Adam every step, lr 0.02,
+// 1000 steps, 80-step trials, 20 refinement steps at lr 0.01 per stage.
+inline constexpr ScheduleDefaults kPublicDefaults = {
+    OptimizerMode::kPublicFreshAdam,
+    0.02,
+    1000,
+    80,
+    0,
+    0,
+    0,
+    0,
+    1000,
+    0,
+    20,
+    0.01};
+// The paper: 2000 steps at lr 0.01, both starts to the end.
+inline constexpr ScheduleDefaults kPaperDefaults = {
+    OptimizerMode::kPublicFreshAdam,
+    0.01,
+    2000,
+    0,
+    0,
+    0,
+    0,
+    0,
+    2000,
+    0,
+    20,
+    0.01};
+
+// Default output: refine by doublings up to the photos' size, at most this
+// unless refinement resolutions are asked for explicitly.
+inline constexpr int kMaxDefaultRefineResolution = 1024;
+
+}  // namespace mg
