@@ -1,7 +1,7 @@
 // The schedules' numbers in one place: the project default (`adaptive`,
 // chosen by measurement, docs/benchmarks.md), the public code's and the
 // paper's. ReconstructOptions starts from kAdaptiveDefaults; the plan
-// builders (plan_builders.cc) and mgrecon --public / mgbench read the others.
+// builders (plan.cc) and mgrecon --public / mgbench read the others.
 #pragma once
 
 #include "core/engine/optim/modes.h"
