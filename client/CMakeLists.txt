@@ -2,12 +2,17 @@
 # mgloadtest. gRPC/protobuf link privately (link only for consumers) and the
 # generated headers' folder is exported by hand, as for mg_service: their
 # -pthread would invalidate the LibTorch precompiled header of the tests.
-add_library(mg_client STATIC ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc)
-target_link_libraries(mg_client PRIVATE mg_proto)
+# The human output (job_format, transfer_progress) lives here too, for the
+# client tests' golden text.
+set(MG_CLIENT_LIB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/job_format.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/transfer_progress.cc)
+add_library(mg_client STATIC ${MG_CLIENT_LIB_SOURCES})
+target_link_libraries(mg_client PRIVATE mg_proto nlohmann_json::nlohmann_json)
 target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)
 
 # mgclient: gRPC stubs + CLI only (no LibTorch, no OpenCV).
 file(GLOB MG_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-list(REMOVE_ITEM MG_CLIENT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc)
+list(REMOVE_ITEM MG_CLIENT_SOURCES ${MG_CLIENT_LIB_SOURCES})
 add_executable(mgclient ${MG_CLIENT_SOURCES})
 target_link_libraries(mgclient PRIVATE mg_client mg_proto CLI11::CLI11)

@@ -8,8 +8,13 @@
 #include <iostream>
 #include <set>
 
+#include "client/backoff.h"
 #include "client/exit_codes.h"
+#include "client/idempotency_key.h"
+#include "client/job_format.h"
 #include "client/output.h"
+#include "client/resuming_watch.h"
+#include "client/transfer_progress.h"
 #include "client/upload.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "materialgan/v1/materialgan.grpc.pb.h"
@@ -84,21 +89,15 @@ bool CollectFiles(const std::vector<std::string>& inputs,
 }
 
 // Streams events until the job ends; the exit code follows its final state.
-int StreamEvents(const Connection& c, const std::string& id, bool json) {
-  auto stub = pb::MaterialGan::NewStub(c.channel());
-  auto ctx = c.Context(false);
-  pb::WatchJobRequest request;
-  request.set_id(id);
-  auto reader = stub->WatchJob(ctx.get(), request);
-  EventPrinter printer(json, isatty(STDERR_FILENO));
-  pb::JobEvent event;
+int StreamEvents(const Connection& c, const std::string& id, bool json,
+                 bool quiet) {
+  EventPrinter printer(json, ShowProgress(quiet));
   pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
-  while (reader->Read(&event)) {
+  grpc::Status s = WatchResuming(c, id, [&](const pb::JobEvent& event) {
     printer.Print(event);
     if (event.kind() == pb::STATE) last = event.state();
-  }
+  });
   printer.Finish();
-  grpc::Status s = reader->Finish();
   if (!s.ok()) return Fail(s, "watch " + id);
   switch (last) {
     case pb::SUCCEEDED:
@@ -121,7 +120,11 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
   pb::SubmitHeader header;
   *header.mutable_options() = args.options;
   header.set_label(args.label);
-  header.set_idempotency_key(args.idempotency_key);
+  // A key of its own when the user gave none: a retried submit (below, or
+  // by the user after a lost reply) then returns the first job.
+  header.set_idempotency_key(args.idempotency_key.empty()
+                                 ? NewIdempotencyKey()
+                                 : args.idempotency_key);
   bool has_calibration = false;
   for (const fs::path& f : files) {
     std::error_code ec;
@@ -145,21 +148,34 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
 
   // A file that changed since it was measured is sent as it is now; the
   // server rejects the mismatch with the declared size.
-  std::vector<std::ifstream> streams;
-  std::vector<UploadFile> uploads;
-  streams.reserve(files.size());  // uploads point into it
-  for (const fs::path& f : files) {
-    streams.emplace_back(f, std::ios::binary);
-    if (!streams.back()) {
-      std::cerr << "mgclient: cannot read " << f << "\n";
-      return kExitUsage;
-    }
-    uploads.push_back({f.filename().string(), &streams.back()});
-  }
+  int64_t total_bytes = 0;
+  for (const pb::FileInfo& f : header.files()) total_bytes += f.size();
   auto stub = pb::MaterialGan::NewStub(c.channel());
-  auto ctx = c.Context(false);
   pb::Job job;
-  grpc::Status s = Upload(stub.get(), ctx.get(), header, uploads, &job);
+  grpc::Status s;
+  Backoff backoff;
+  do {  // again from the first byte after UNAVAILABLE
+    std::vector<std::ifstream> streams;
+    std::vector<UploadFile> uploads;
+    streams.reserve(files.size());  // uploads point into it
+    for (const fs::path& f : files) {
+      streams.emplace_back(f, std::ios::binary);
+      if (!streams.back()) {
+        std::cerr << "mgclient: cannot read " << f << "\n";
+        return kExitUsage;
+      }
+      uploads.push_back({f.filename().string(), &streams.back()});
+    }
+    c.WaitUntilConnected();
+    auto ctx = c.Context(false);
+    TransferProgress meter("uploading", total_bytes,
+                           static_cast<int>(files.size()),
+                           ShowProgress(args.quiet), std::cerr);
+    s = Upload(
+        stub.get(), ctx.get(), header, uploads, &job,
+        [&meter](int64_t bytes, int done) { meter.Update(bytes, done); });
+    meter.Finish();
+  } while (!s.ok() && backoff.Retry(s));
   if (!s.ok()) return Fail(s, "submit");
   if (json) {
     std::cout << ToJsonLine(job) << std::endl;
@@ -171,11 +187,11 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
     }
   }
   if (!args.watch) return kExitOk;
-  return StreamEvents(c, job.id(), json);
+  return StreamEvents(c, job.id(), json, args.quiet);
 }
 
-int Watch(const Connection& c, const std::string& id, bool json) {
-  return StreamEvents(c, id, json);
+int Watch(const Connection& c, const std::string& id, bool json, bool quiet) {
+  return StreamEvents(c, id, json, quiet);
 }
 
 int Get(const Connection& c, const std::string& id, bool json) {
@@ -186,7 +202,7 @@ int Get(const Connection& c, const std::string& id, bool json) {
   pb::Job job;
   grpc::Status s = stub->GetJob(ctx.get(), request, &job);
   if (!s.ok()) return Fail(s, "get " + id);
-  std::cout << (json ? ToJsonLine(job) + "\n" : DescribeJob(job));
+  std::cout << (json ? ToJsonLine(job) + "\n" : DescribeJob(job, NowUnixMs()));
   return kExitOk;
 }
 
@@ -202,8 +218,11 @@ int List(const Connection& c, const std::string& state, int limit, bool json) {
     }
     request.set_state_filter(filter);
   }
+  // The table shows no summaries: leave them out of the replies.
+  if (!json) request.set_view(pb::JOB_VIEW_BASIC);
   auto stub = pb::MaterialGan::NewStub(c.channel());
   int printed = 0;
+  std::vector<pb::Job> table;  // human output: aligned once all are in
   do {
     request.set_page_size(limit > 0 ? std::min(limit - printed, 500) : 200);
     auto ctx = c.Context(true);
@@ -214,14 +233,19 @@ int List(const Connection& c, const std::string& state, int limit, bool json) {
       if (json) {
         std::cout << ToJsonLine(job) << "\n";
       } else {
-        std::cout << job.id() << "  " << pb::JobState_Name(job.state()) << "  "
-                  << pb::Method_Name(job.options().method()) << "  "
-                  << job.num_images() << " images  " << job.label() << "\n";
+        table.push_back(job);
       }
       ++printed;
     }
     request.set_page_token(reply.next_page_token());
   } while (!request.page_token().empty() && (limit <= 0 || printed < limit));
+  if (!json) {
+    if (table.empty()) {
+      std::cerr << "no jobs\n";
+    } else {
+      std::cout << FormatJobTable(table, NowUnixMs());
+    }
+  }
   return kExitOk;
 }
 
@@ -244,7 +268,7 @@ int Cancel(const Connection& c, const std::string& id, bool json) {
 }
 
 int Download(const Connection& c, const std::string& id, const std::string& dir,
-             bool final_only, bool json) {
+             bool final_only, bool json, bool quiet) {
   auto stub = pb::MaterialGan::NewStub(c.channel());
   auto ctx = c.Context(false);
   pb::DownloadResultsRequest request;
@@ -256,6 +280,7 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
   std::string current;
   int files = 0;
   int64_t bytes = 0;
+  TransferProgress meter("downloading", 0, 0, ShowProgress(quiet), std::cerr);
   while (reader->Read(&chunk)) {
     fs::path rel(chunk.name());
     bool safe = !rel.empty() && rel.is_relative();
@@ -283,7 +308,9 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
     out.write(chunk.data().data(),
               static_cast<std::streamsize>(chunk.data().size()));
     bytes += static_cast<int64_t>(chunk.data().size());
+    meter.Update(bytes, files - (chunk.last() ? 0 : 1));
   }
+  meter.Finish();
   out.close();
   grpc::Status s = reader->Finish();
   if (!s.ok()) return Fail(s, "download " + id);

@@ -18,15 +18,16 @@ struct SubmitArgs {
   double frame_depth_cm = 0;
   std::string label, idempotency_key;
   bool watch = false;
+  bool quiet = false;  // no upload or watch progress on stderr
 };
 
 int Submit(const Connection& c, const SubmitArgs& args, bool json);
-int Watch(const Connection& c, const std::string& id, bool json);
+int Watch(const Connection& c, const std::string& id, bool json, bool quiet);
 int Get(const Connection& c, const std::string& id, bool json);
 int List(const Connection& c, const std::string& state, int limit, bool json);
 int Cancel(const Connection& c, const std::string& id, bool json);
 int Download(const Connection& c, const std::string& id, const std::string& dir,
-             bool final_only, bool json);
+             bool final_only, bool json, bool quiet);
 int Delete(const Connection& c, const std::string& id);
 int DeleteTenant(const Connection& c, bool json);
 int Health(const Connection& c, const std::string& service, bool json);

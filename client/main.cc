@@ -5,6 +5,7 @@
 
 #include "client/commands.h"
 #include "client/exit_codes.h"
+#include "client/info_command.h"
 
 namespace {
 
@@ -34,6 +35,9 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", conn.timeout_s, "seconds for unary calls")
       ->capture_default_str();
   app.add_flag("--json", json, "JSON output, one object per line");
+  bool quiet = false;
+  app.add_flag("--quiet", quiet,
+               "no progress on stderr (uploads, downloads, watch bar)");
 
   SubmitArgs submit;
   std::string method = "materialgan", init = "adaptive";
@@ -99,6 +103,8 @@ int main(int argc, char** argv) {
   bool yes = false;
   purge->add_flag("--yes", yes, "confirm")->required();
   auto* health = app.add_subcommand("health", "exit 0 when the server serves");
+  auto* info = app.add_subcommand(
+      "info", "server version, model, methods and submission limits");
   health->add_option("--service", service, "service name (empty: server)");
 
   try {
@@ -125,15 +131,17 @@ int main(int argc, char** argv) {
     o.set_refine_iterations(refine_iterations);
     o.set_holdout(holdout);
     o.set_seed(seed);
+    submit.quiet = quiet;
     return Submit(c, submit, json);
   }
-  if (watch->parsed()) return Watch(c, id, json);
+  if (watch->parsed()) return Watch(c, id, json, quiet);
   if (get->parsed()) return Get(c, id, json);
   if (list->parsed()) return List(c, state, limit, json);
   if (cancel->parsed()) return Cancel(c, id, json);
-  if (download->parsed()) return Download(c, id, dir, final_only, json);
+  if (download->parsed()) return Download(c, id, dir, final_only, json, quiet);
   if (del->parsed()) return Delete(c, id);
   if (purge->parsed()) return DeleteTenant(c, json);
   if (health->parsed()) return Health(c, service, json);
+  if (info->parsed()) return Info(c, json);
   return kExitUsage;
 }

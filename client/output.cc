@@ -7,6 +7,8 @@
 #include <iostream>
 #include <sstream>
 
+#include "client/job_format.h"
+
 namespace mg::client {
 
 std::string ToJsonLine(const google::protobuf::Message& message) {
@@ -33,26 +35,6 @@ std::string FormatSeconds(double seconds) {
     std::snprintf(buf, sizeof(buf), "%lds", s);
   }
   return buf;
-}
-
-std::string DescribeJob(const pb::Job& job) {
-  std::ostringstream o;
-  o << "id: " << job.id() << "\n"
-    << "state: " << pb::JobState_Name(job.state()) << "\n"
-    << "method: " << pb::Method_Name(job.options().method()) << "\n"
-    << "images: " << job.num_images() << (job.raw_photos() ? " (raw)" : "")
-    << "\n"
-    << "attempts: " << job.attempts() << "\n";
-  if (!job.label().empty()) o << "label: " << job.label() << "\n";
-  if (job.state() == pb::QUEUED) {
-    o << "queue_position: " << job.queue_position() << "\n";
-  }
-  if (job.eta_seconds() > 0) {
-    o << "eta: " << FormatSeconds(job.eta_seconds()) << "\n";
-  }
-  if (job.from_cache()) o << "from_cache: true\n";
-  if (!job.error().empty()) o << "error: " << job.error() << "\n";
-  return o.str();
 }
 
 namespace {
@@ -82,9 +64,6 @@ std::string Plain(const pb::JobEvent& e) {
       break;
     case pb::WARNING:
       o << "warning: " << e.message();
-      break;
-    case pb::SUMMARY:
-      o << "summary " << e.summary_json();
       break;
     default:
       o << e.stage();
@@ -131,6 +110,10 @@ void EventPrinter::Print(const pb::JobEvent& e) {
     last_plain_ = now;
   }
   Finish();
+  if (e.kind() == pb::SUMMARY) {  // the result, for the reader: stdout
+    std::cout << FormatResult(e.summary_json()) << std::flush;
+    return;
+  }
   std::cerr << Plain(e) << std::endl;
 }
 

@@ -13,11 +13,11 @@ namespace pb = ::materialgan::v1;
 
 // One-line JSON with proto field names and enum names ("state":"QUEUED").
 std::string ToJsonLine(const google::protobuf::Message& message);
-std::string DescribeJob(const pb::Job& job);  // "key: value" lines
-std::string FormatSeconds(double seconds);    // "1h02m", "3m05s", "12s"
+std::string FormatSeconds(double seconds);  // "1h02m", "3m05s", "12s"
 
 // Renders watch events: JSON lines on stdout with --json; otherwise a
-// redrawn bar on a terminal (stderr) or throttled plain lines.
+// redrawn bar on a terminal (stderr) or throttled plain lines, and the
+// final summary as a result block (job_format.h) on stdout.
 class EventPrinter {
  public:
   EventPrinter(bool json, bool tty) : json_(json), tty_(tty) {}

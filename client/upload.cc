@@ -21,12 +21,15 @@ class StringStream : private std::streambuf, public std::istream {
 
 grpc::Status Upload(pb::MaterialGan::Stub* stub, grpc::ClientContext* ctx,
                     const pb::SubmitHeader& header,
-                    const std::vector<UploadFile>& files, pb::Job* job) {
+                    const std::vector<UploadFile>& files, pb::Job* job,
+                    const UploadProgress& progress) {
   auto writer = stub->SubmitJob(ctx, job);
   pb::SubmitJobRequest request;
   *request.mutable_header() = header;
   bool open = writer->Write(request);
   std::string buffer(kChunkBytes, '\0');
+  int64_t sent = 0;
+  int done = 0;
   for (const UploadFile& file : files) {
     int64_t offset = 0;
     bool last = false;
@@ -43,7 +46,10 @@ grpc::Status Upload(pb::MaterialGan::Stub* stub, grpc::ClientContext* ctx,
       chunk->set_last(last);
       offset += n;
       open = writer->Write(request);
+      sent += n;
+      if (progress) progress(sent, done + (last ? 1 : 0));
     }
+    ++done;
   }
   writer->WritesDone();
   return writer->Finish();

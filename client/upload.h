@@ -5,6 +5,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <functional>
 #include <istream>
 #include <map>
 #include <string>
@@ -24,12 +25,16 @@ struct UploadFile {
   std::istream* data;  // read to its end
 };
 
+// Called after every chunk written: bytes sent so far, files complete.
+using UploadProgress = std::function<void(int64_t bytes, int files)>;
+
 // Streams `header`, then each file in chunks of at most kChunkBytes; `job`
 // is the accepted job when the returned status is OK. Stops writing once
 // the server ends the call (its status says why).
 grpc::Status Upload(pb::MaterialGan::Stub* stub, grpc::ClientContext* ctx,
                     const pb::SubmitHeader& header,
-                    const std::vector<UploadFile>& files, pb::Job* job);
+                    const std::vector<UploadFile>& files, pb::Job* job,
+                    const UploadProgress& progress = {});
 
 // Upload() of files in memory (name -> bytes, in name order). A header that
 // lists no files gets these with their sizes.

@@ -1,35 +1,75 @@
 #include "server/jobs/job_progress.h"
 
 #include <algorithm>
-#include <cctype>
+
+#include "server/jobs/job_options.h"
 
 namespace mg::server {
 
 namespace {
-// The engine's messages are notes ("fitting 7 views at 64x64"), warnings
-// (they say so or report a non-finite recovery) and, on the final "done"
-// event, the summary JSON, whose "nonfinite_events" key is no warning.
-bool IsWarning(const std::string& stage, std::string message) {
-  if (stage == "done") return false;
-  std::transform(message.begin(), message.end(), message.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  return message.rfind("warning", 0) == 0 ||
-         message.find("non-finite") != std::string::npos ||
-         message.find("nonfinite") != std::string::npos;
+// Engine kinds onto the API's: warnings stay warnings; steps, stage starts
+// and the engine's "done" are progress (the job's SUMMARY event comes from
+// the scheduler once the results are written).
+pb::EventKind KindFor(ProgressKind kind) {
+  return kind == ProgressKind::kWarning ? pb::WARNING : pb::PROGRESS;
 }
 }  // namespace
 
+pb::JobProgress LiveProgress::progress() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return progress_;
+}
+
+void LiveProgress::set_progress(pb::JobProgress p) {
+  std::lock_guard<std::mutex> lock(mu_);
+  progress_ = std::move(p);
+}
+
+JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,
+                         EventHub* hub, ServiceMetrics* metrics,
+                         EtaEstimator* eta, LiveProgress* live)
+    : job_id_(std::move(job_id)),
+      options_(options),
+      method_(NormalizeJobOptions(options).method()),
+      hub_(hub),
+      metrics_(metrics),
+      eta_(eta),
+      live_(live),
+      stage_entered_(Clock::now()) {
+  timeline_.push_back({"start", "", 0, 0, 0});
+}
+
+double JobProgress::Seconds(Clock::time_point from, Clock::time_point to) {
+  return std::chrono::duration<double>(to - from).count();
+}
+
+void JobProgress::TrackStage(const ProgressEvent& e, Clock::time_point now) {
+  StageTiming& current = timeline_.back();
+  // A note or warning inside a stage does not start another one; a step of
+  // another start or resolution does.
+  const bool same = e.stage == current.stage &&
+                    (e.iteration == 0 || (e.start == current.start &&
+                                          e.resolution == current.resolution));
+  if (same) {
+    current.steps = std::max(current.steps, e.iteration);
+    return;
+  }
+  current.seconds = Seconds(stage_entered_, now);
+  stage_entered_ = now;
+  timeline_.push_back({e.stage, e.start, e.resolution, e.iteration, 0});
+}
+
 void JobProgress::OnProgress(const ProgressEvent& e) {
+  const Clock::time_point now = Clock::now();
+  TrackStage(e, now);
   if (e.stage != stage_) {
-    Clock::time_point now = Clock::now();
     if (!stage_.empty()) {
-      metrics_->stage_duration(stage_).Observe(
-          std::chrono::duration<double>(now - stage_start_).count());
+      metrics_->stage_duration(stage_).Observe(Seconds(stage_start_, now));
     }
     stage_ = e.stage;
     stage_start_ = now;
   }
-  if (e.iteration > 0) {
+  if (e.kind == ProgressKind::kStep) {
     metrics_->optimizer_iterations().Increment();
     if (e.step_seconds > 0) {
       metrics_->optimizer_step().Observe(e.step_seconds);
@@ -40,10 +80,29 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
       if (it != e.losses.end()) metrics_->SetJobLoss(job_id_, term, it->second);
     }
   }
-  if (e.eta_seconds > 0) latest_eta_->store(e.eta_seconds);
+
+  // A run of a configuration seen before is timed by its profile; else the
+  // engine's own estimate (from this run's steps) stands.
+  RunPosition at;
+  at.index = timeline_.size() - 1;
+  at.stage = timeline_.back();
+  at.stage.seconds = Seconds(stage_entered_, now);
+  at.iteration = e.iteration;
+  at.budget = e.budget;
+  const std::optional<double> learned = eta_->EstimateRemaining(options_, at);
+  const double eta = learned ? *learned : e.eta_seconds;
+  if (eta > 0 || learned) live_->set_eta_seconds(eta);
+
+  pb::JobProgress where;
+  where.set_stage(e.stage);
+  where.set_iteration(e.iteration);
+  where.set_budget(e.budget);
+  where.set_resolution(e.resolution);
+  where.set_start(e.start);
+  live_->set_progress(std::move(where));
 
   pb::JobEvent ev;
-  ev.set_kind(IsWarning(e.stage, e.message) ? pb::WARNING : pb::PROGRESS);
+  ev.set_kind(KindFor(e.kind));
   ev.set_state(pb::RUNNING);
   ev.set_stage(e.stage);
   ev.set_start(e.start);
@@ -53,18 +112,20 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
   ev.set_budget(e.budget);
   for (const auto& [k, v] : e.losses) (*ev.mutable_losses())[k] = v;
   ev.set_step_seconds(e.step_seconds);
-  ev.set_eta_seconds(e.eta_seconds);
+  ev.set_eta_seconds(eta);
   ev.set_message(e.message);
   hub_->Publish(job_id_, std::move(ev));
 }
 
-void JobProgress::Finish() {
+void JobProgress::Finish(bool completed) {
+  const Clock::time_point now = Clock::now();
   if (!stage_.empty()) {
-    metrics_->stage_duration(stage_).Observe(
-        std::chrono::duration<double>(Clock::now() - stage_start_).count());
+    metrics_->stage_duration(stage_).Observe(Seconds(stage_start_, now));
     stage_.clear();
   }
   metrics_->ClearJobLoss(job_id_);
+  timeline_.back().seconds = Seconds(stage_entered_, now);
+  if (completed) eta_->ObserveRun(options_, timeline_);
 }
 
 }  // namespace mg::server

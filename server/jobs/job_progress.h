@@ -1,9 +1,12 @@
 // Bridges the engine's ProgressSink to the event hub and the metrics: one
-// PROGRESS event per step, stage timings, live loss gauges, learned ETAs.
+// PROGRESS event per step, stage timings, live loss gauges, learned ETAs
+// (eta.h) and the live progress that GetJob shows.
 #pragma once
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
+#include <optional>
 #include <string>
 
 #include "core/engine/progress.h"
@@ -13,32 +16,52 @@
 
 namespace mg::server {
 
+// What GetJob and ListJobs show of a running job; JobProgress writes it.
+class LiveProgress {
+ public:
+  double eta_seconds() const { return eta_seconds_.load(); }
+  void set_eta_seconds(double s) { eta_seconds_.store(s); }
+  pb::JobProgress progress() const;
+  void set_progress(pb::JobProgress p);
+
+ private:
+  std::atomic<double> eta_seconds_{-1};  // latest whole-job estimate
+  mutable std::mutex mu_;
+  pb::JobProgress progress_;  // guarded by mu_
+};
+
 class JobProgress : public ProgressSink {
  public:
-  JobProgress(std::string job_id, pb::Method method, EventHub* hub,
-              ServiceMetrics* metrics, EtaEstimator* eta,
-              std::atomic<double>* latest_eta)
-      : job_id_(std::move(job_id)),
-        method_(method),
-        hub_(hub),
-        metrics_(metrics),
-        eta_(eta),
-        latest_eta_(latest_eta) {}
+  JobProgress(std::string job_id, const pb::JobOptions& options, EventHub* hub,
+              ServiceMetrics* metrics, EtaEstimator* eta, LiveProgress* live);
 
   void OnProgress(const ProgressEvent& event) override;
-  // Closes the current stage's timing and clears the loss gauges.
-  void Finish();
+  // Closes the current stage's timing and clears the loss gauges; a
+  // `completed` run teaches the ETA its stage profile.
+  void Finish(bool completed);
+  // The stage of the latest event ("register", "optimise", ...).
+  const std::string& stage() const { return stage_; }
 
  private:
   using Clock = std::chrono::steady_clock;
+  // Ends the current stage in the timeline when `e` starts another one.
+  void TrackStage(const ProgressEvent& e, Clock::time_point now);
+  static double Seconds(Clock::time_point from, Clock::time_point to);
+
   std::string job_id_;
+  pb::JobOptions options_;
   pb::Method method_;
   EventHub* hub_;
   ServiceMetrics* metrics_;
   EtaEstimator* eta_;
-  std::string stage_;
+  LiveProgress* live_;
+  std::string stage_;  // by name, for the stage-duration metric
   Clock::time_point stage_start_;
-  std::atomic<double>* latest_eta_;  // read by GetJob
+  // The run's stages so far; the last is the current one, entered at
+  // `stage_entered_`. The first, "start", covers the time before the first
+  // event.
+  RunProfile timeline_;
+  Clock::time_point stage_entered_;
 };
 
 }  // namespace mg::server
