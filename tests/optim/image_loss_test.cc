@@ -15,8 +15,9 @@ std::shared_ptr<Vgg19Features> RandomVgg() {
       .value();
 }
 
-// The fact sheet's formula written out plainly, for one start's renders
-// [N,3,R,R]: one mean over all layers and images of (w_j (F_j - F'_j))^2.
+// docs/model-format.md §5.1's formula written out plainly, for one start's
+// renders [N,3,R,R]: one mean over all layers and images of
+// (w_j (F_j - F'_j))^2.
 torch::Tensor PlainVggTerm(const Vgg19Features& vgg,
                            const torch::Tensor& renders,
                            const torch::Tensor& targets,
