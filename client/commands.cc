@@ -91,7 +91,7 @@ bool CollectFiles(const std::vector<std::string>& inputs,
 // Streams events until the job ends; the exit code follows its final state.
 int StreamEvents(const Connection& c, const std::string& id, bool json,
                  bool quiet) {
-  EventPrinter printer(json, ShowProgress(quiet));
+  EventPrinter printer(json, ShowProgress(quiet), quiet);
   pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
   grpc::Status s = WatchResuming(c, id, [&](const pb::JobEvent& event) {
     printer.Print(event);

@@ -83,6 +83,7 @@ void EventPrinter::Print(const pb::JobEvent& e) {
     std::cout << ToJsonLine(e) << std::endl;
     return;
   }
+  if (quiet_ && e.kind() == pb::PROGRESS) return;
   bool step = e.kind() == pb::PROGRESS && e.iteration() > 0;
   if (tty_ && step) {
     const int width = 30;
@@ -114,7 +115,8 @@ void EventPrinter::Print(const pb::JobEvent& e) {
     std::cout << FormatResult(e.summary_json()) << std::flush;
     return;
   }
-  std::cerr << Plain(e) << std::endl;
+  // Not a terminal: the progress lines are the output (a log, a pipe).
+  (tty_ ? std::cerr : std::cout) << Plain(e) << std::endl;
 }
 
 void EventPrinter::Finish() {

@@ -16,16 +16,18 @@ std::string ToJsonLine(const google::protobuf::Message& message);
 std::string FormatSeconds(double seconds);  // "1h02m", "3m05s", "12s"
 
 // Renders watch events: JSON lines on stdout with --json; otherwise a
-// redrawn bar on a terminal (stderr) or throttled plain lines, and the
+// redrawn bar on a terminal (stderr) or throttled plain lines (stdout), and the
 // final summary as a result block (job_format.h) on stdout.
 class EventPrinter {
  public:
-  EventPrinter(bool json, bool tty) : json_(json), tty_(tty) {}
+  // `quiet`: no progress at all, only states, warnings and the result.
+  EventPrinter(bool json, bool tty, bool quiet = false)
+      : json_(json), tty_(tty), quiet_(quiet) {}
   void Print(const pb::JobEvent& event);
   void Finish();  // ends the bar's line
 
  private:
-  bool json_, tty_;
+  bool json_, tty_, quiet_;
   bool bar_open_ = false;
   std::chrono::steady_clock::time_point last_plain_{};
 };

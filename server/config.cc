@@ -94,6 +94,9 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
       "a job whose runs died with the server this many times in a row "
       "without progress fails at start-up instead of running again")
       ->check(CLI::Range(1, 1000));
+  Add(app, "preview-resolution", c.preview_resolution,
+      "pixels square of each job's relit preview.png (and turntable)")
+      ->check(CLI::Range(16, 2048));
   Add(app, "checkpoint-seconds", c.checkpoint_seconds,
       "seconds of optimisation between a job's progress marks")
       ->check(CLI::PositiveNumber);

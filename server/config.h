@@ -47,6 +47,7 @@ struct ServerConfig {
   // cost (server/jobs/admission.h, progress_mark.h).
   int max_crashes = 3;                 // runs that died without progress
   double checkpoint_seconds = 2;       // progress marks while optimising
+  int preview_resolution = 512;        // preview.png and turntable frames
   int64_t max_job_memory = 0;          // bytes; 0: DefaultJobMemoryBytes()
   int limit_iterations = 1000000;      // 0: no cap
   int limit_resolution = 4096;         // 0: no cap

@@ -31,13 +31,13 @@ std::vector<torch::Tensor> RenderTurntable(const IblRenderer& renderer,
 }
 
 Status WriteRelitPreview(const torch::Tensor& maps, const std::string& dir,
-                         int turntable_frames) {
+                         int turntable_frames, int64_t resolution) {
   const auto options =
       torch::TensorOptions().dtype(torch::kFloat32).device(maps.device());
   MG_ASSIGN_OR_RETURN(EnvironmentMap env, EnvironmentMap::FromRadiance(
                                               StudioEnvironment(), options));
   IblOptions ibl;
-  ibl.resolution = kPreviewResolution;
+  ibl.resolution = resolution;
   const IblRenderer renderer(&env, ibl, options);
   const auto still = RenderTurntable(renderer, maps, 1);
   MG_RETURN_IF_ERROR(WritePng(

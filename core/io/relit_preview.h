@@ -26,9 +26,10 @@ std::vector<torch::Tensor> RenderTurntable(const IblRenderer& renderer,
                                            int frames);
 
 // Writes DIR/preview.png and, for turntable_frames > 0, the turntable video
-// (DIR/turntable.mp4; see video_writer.h for the fallback). maps: encoded
-// [1,9,H,W] on the device to render on.
+// (DIR/turntable.mp4; see video_writer.h for the fallback), `resolution`
+// pixels square. maps: encoded [1,9,H,W] on the device to render on.
 Status WriteRelitPreview(const torch::Tensor& maps, const std::string& dir,
-                         int turntable_frames);
+                         int turntable_frames,
+                         int64_t resolution = kPreviewResolution);
 
 }  // namespace mg

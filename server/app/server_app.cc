@@ -241,7 +241,8 @@ int RunServer(const ServerConfig& config) {
         });
   }
   EtaEstimator eta;
-  JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds);
+  JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds,
+                   config.preview_resolution);
   Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,
                       fingerprint);
   if (Status s = scheduler.Recover(); !s.ok()) {

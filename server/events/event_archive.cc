@@ -58,7 +58,10 @@ std::optional<std::vector<pb::JobEvent>> EventArchive::Read(
   google::protobuf::io::CodedInputStream in(&raw);
   std::vector<pb::JobEvent> events;
   uint32_t size = 0;
-  while (in.ReadVarint32(&size)) {
+  const int end = static_cast<int>(bytes.size());
+  while (in.CurrentPosition() < end) {
+    // A length cut short (a torn tail) fails here, wherever it stops.
+    if (!in.ReadVarint32(&size)) return std::nullopt;
     if (size > kMaxEventBytes) return std::nullopt;
     const auto limit = in.PushLimit(static_cast<int>(size));
     pb::JobEvent e;

@@ -12,9 +12,10 @@ constexpr double kGanPrior = 0.8, kPixelPrior = 0.02;
 // Adaptive budgets end between the engine's min and max; plan for the middle.
 constexpr int kAdaptiveSteps = 400;
 constexpr double kAlpha = 0.1;  // moving-average weight of a new step
-// A profile's stage durations blend with a new run's by this weight: recent
-// runs count most, one slow run does not replace the history.
-constexpr double kProfileAlpha = 0.5;
+// A profile's stage durations move to a new run's by this weight: the
+// latest runs count most (a server's first run of a configuration is slow:
+// cold caches and a growing heap), one slow run does not erase the history.
+constexpr double kProfileAlpha = 0.7;
 // Decoding, validation and writing results, on top of the steps.
 constexpr double kJobOverheadS = 3.0;
 

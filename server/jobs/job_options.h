@@ -17,7 +17,8 @@ namespace pb = ::materialgan::v1;
 inline constexpr int kMaxIterations = 1'000'000;
 inline constexpr int kMinResolution = 8;  // resolutions: powers of two
 inline constexpr int kMaxResolution = 8192;
-inline constexpr int kMaxTurntableFrames = 3600;
+// A 512^2 frame costs about 4 s of CPU (docs/maps.md): 120 frames, 8 min.
+inline constexpr int kMaxTurntableFrames = 120;
 
 Status ValidateJobOptions(const pb::JobOptions& options);
 // The checks that need the capture: the submit path runs them on the upload

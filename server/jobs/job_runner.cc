@@ -132,7 +132,8 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   MG_RETURN_IF_ERROR(WriteReconstruction(result, partial));
   // preview.png (and turntable.mp4 when asked): docs/maps.md.
   MG_RETURN_IF_ERROR(
-      WriteRelitPreview(result.maps, partial, options.turntable_frames()));
+      WriteRelitPreview(result.maps, partial, options.turntable_frames(),
+                        preview_resolution_));
   if (!registration_report.empty()) {
     std::ofstream(partial + "/registration.json") << registration_report;
   }

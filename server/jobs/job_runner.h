@@ -22,11 +22,13 @@ class JobRunner {
   // `model` may be null (per-pixel jobs only); it outlives the runner.
   // The job's progress mark (progress_mark.h) is written after decoding and
   // then every `checkpoint_seconds` of optimisation.
+  // preview.png is `preview_resolution` pixels square.
   JobRunner(std::string data_dir, const Model* model,
-            double checkpoint_seconds = 2)
+            double checkpoint_seconds = 2, int preview_resolution = 512)
       : data_dir_(std::move(data_dir)),
         model_(model),
-        checkpoint_seconds_(checkpoint_seconds) {}
+        checkpoint_seconds_(checkpoint_seconds),
+        preview_resolution_(preview_resolution) {}
 
   // Writes DATA/jobs/<id>/output atomically and durably. CANCELLED when
   // `cancel` fired. Never throws: what the pipeline throws comes back as
@@ -43,6 +45,7 @@ class JobRunner {
   std::string data_dir_;
   const Model* model_;
   double checkpoint_seconds_;
+  int preview_resolution_;
 };
 
 }  // namespace mg::server

@@ -19,7 +19,8 @@ bool IsCalibration(const std::string& name) {
                    name) != std::end(kCalibrationFiles);
 }
 constexpr int64_t kMaxCalibrationBytes = 1 << 20;
-constexpr int64_t kMaxDeclaredBytes = int64_t{1} << 62;
+// Twice this still fits in int64_t, so the saturating sum cannot wrap.
+constexpr int64_t kMaxDeclaredBytes = int64_t{1} << 61;
 
 // A free-text field: at most `max` bytes of UTF-8 on one line.
 Status CheckText(const char* field, const std::string& value, int max) {

@@ -231,10 +231,13 @@ TEST_F(ApiAdditions, LiveScrapeHasRpcLatencyAndProcessMetrics) {
 TEST_F(ApiAdditions, JsonLogCarriesContextFieldsAndStaysValidUtf8) {
   const pb::Job job = RunJob("log");
   auto stub = server_->Stub();
-  // A refused call whose text carries invalid UTF-8 and control bytes.
+  // A refused call whose text carries control bytes, a quote and a
+  // multibyte character. (Invalid UTF-8 cannot travel in a proto3 string:
+  // gRPC refuses the request before the handler; json_escape_test covers
+  // the escaping of invalid bytes.)
   auto ctx = Context();
   pb::GetJobRequest bad;
-  bad.set_id(std::string("x\xff\xfe\x01\n\"", 6));
+  bad.set_id("x\x01\n\"\xc3\xa9");
   pb::Job ignored;
   EXPECT_FALSE(stub->GetJob(ctx.get(), bad, &ignored).ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(200));

@@ -6,11 +6,15 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include "core/engine/optim/pixel_maps.h"
+#include "core/io/map_io.h"
 #include "tests/service/harness.h"
+#include "tests/service/job_results.h"
 
 namespace mg::testing {
 namespace {
@@ -65,25 +69,46 @@ TEST_F(EndToEnd, ClientSubmitWatchGetDownload) {
   EXPECT_GT(events.front().at("eta_seconds").get<double>(), 0);
   EXPECT_EQ(events.back().at("kind"), "STATE");
   EXPECT_EQ(events.back().at("state"), "SUCCEEDED");
-  int steps = 0;
+  // Exactly the requested steps, numbered 1..N: a request whose
+  // --iterations got lost (adaptive stopping, a default count) fails here.
+  std::vector<int> steps;
   for (const json& e : events) {
-    if (e.at("kind") == "PROGRESS" && e.at("iteration").get<int>() > 0) {
-      ++steps;
+    // The engine's closing "done" event repeats the last step's number.
+    if (e.at("kind") == "PROGRESS" && e.value("iteration", 0) > 0 &&
+        e.value("stage", "") != "done") {
+      EXPECT_EQ(e.value("stage", ""), "optimise") << e.dump();
+      steps.push_back(e.at("iteration").get<int>());
       EXPECT_TRUE(e.at("losses").contains("total")) << e.dump();
     }
   }
-  EXPECT_GE(steps, kIterations);
+  std::vector<int> expected(kIterations);
+  std::iota(expected.begin(), expected.end(), 1);
+  EXPECT_EQ(steps, expected);
 
   ClientResult got = RunClient(Args({"get", id, "--json"}));
   ASSERT_EQ(got.exit_code, 0) << got.err;
   EXPECT_EQ(json::parse(got.out).at("state"), "SUCCEEDED");
 
+  const json summary =
+      json::parse(json::parse(got.out).at("summary_json").get<std::string>());
+  EXPECT_EQ(summary.at("iterations"), kIterations) << summary.dump();
+
   const std::string out = root_ + "/download";
   ClientResult dl = RunClient(Args({"download", id, out}));
   ASSERT_EQ(dl.exit_code, 0) << dl.err;
-  for (const char* map : {"dif.png", "nom.png", "rgh.png", "spe.png"}) {
-    EXPECT_GT(fs::file_size(fs::path(out) / map), 0u) << map;
-  }
+  // The maps: in range, fitted to the photos (better than the start), and
+  // the PNGs are the same maps as the lossless copy.
+  const torch::Tensor maps = ResultMaps(out);
+  ASSERT_TRUE(maps.defined());
+  ASSERT_EQ(maps.sizes().vec(), (std::vector<int64_t>{1, 9, kSize, kSize}));
+  EXPECT_TRUE(torch::isfinite(maps).all().item<bool>());
+  EXPECT_LE(maps.abs().max().item<double>(), 1.0);
+  const double start =
+      RenderRmse(PixelMaps::BroadConstInit(kSize, torch::kFloat32), capture_);
+  EXPECT_LT(RenderRmse(maps, capture_), 0.9 * start);
+  auto pngs = ReadMapPngs(out);
+  ASSERT_TRUE(pngs.ok()) << pngs.status().ToString();
+  EXPECT_LT((*pngs - maps).abs().max().item<double>(), 0.03);
 }
 
 TEST_F(EndToEnd, ConcurrentSubmissionsAllSucceed) {
@@ -135,8 +160,12 @@ TEST_F(EndToEnd, LateWatcherGetsHistoryThenEnd) {
     while (reader->Read(&e)) events.push_back(e);
     ASSERT_TRUE(reader->Finish().ok());
     ASSERT_GE(events.size(), 3u);
-    for (size_t i = 0; i < events.size(); ++i) {
-      EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
+    // A finished job's history is its archive (server/events/
+    // event_archive.h): every event but the steps, with their own numbers.
+    EXPECT_EQ(events.front().seq(), 1);
+    for (size_t i = 1; i < events.size(); ++i) {
+      EXPECT_GT(events[i].seq(), events[i - 1].seq());
+      EXPECT_NE(events[i].kind(), pb::PROGRESS) << events[i].stage();
     }
     EXPECT_EQ(events.front().state(), pb::QUEUED);
     EXPECT_GT(events.front().eta_seconds(), 0);
@@ -158,6 +187,21 @@ TEST_F(EndToEnd, IdenticalSubmissionIsAnsweredFromCache) {
   EXPECT_NE(second.id(), first.id());
   EXPECT_EQ(second.state(), pb::SUCCEEDED);
   EXPECT_TRUE(second.from_cache());
+  // The cached answer is the first job's result, file for file.
+  std::map<std::string, std::string> a, b;
+  ASSERT_TRUE(DownloadAll(stub.get(), first.id(), &a).ok());
+  ASSERT_TRUE(DownloadAll(stub.get(), second.id(), &b).ok());
+  ASSERT_TRUE(a.count("maps.f32")) << "no maps.f32 among the results";
+  for (const auto& [name, bytes] : a) {
+    ASSERT_TRUE(b.count(name)) << name << " missing from the cached result";
+    EXPECT_EQ(b.at(name), bytes) << name;
+  }
+  EXPECT_EQ(a.size(), b.size());
+  // A different seed is a different job: not answered from the cache.
+  header.mutable_options()->set_seed(4243);
+  pb::Job third;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &third).ok());
+  EXPECT_FALSE(third.from_cache());
 }
 
 TEST_F(EndToEnd, HealthCommand) {

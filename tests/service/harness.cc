@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -130,6 +131,12 @@ ServerProcess::Started ServerProcess::StartOnce() {
       "1",
       "--shutdown-grace-seconds",
       "0"};
+  // A small relit preview keeps every job's write stage short; the preview
+  // test asks for the default size itself.
+  if (std::find(args_.begin(), args_.end(), "--preview-resolution") ==
+      args_.end()) {
+    argv.insert(argv.end(), {"--preview-resolution", "64"});
+  }
   argv.insert(argv.end(), args_.begin(), args_.end());
   pid_ = Spawn(argv, log_, log_, {});
   auto channel = FastChannel(address());

@@ -1,24 +1,18 @@
-// JobProgress turns engine progress into watch events: warnings only for
-// what the engine means as one, not for the summary the "done" event carries.
+// JobProgress turns engine progress into watch events (warnings only for
+// what the engine marks as one), keeps the live progress GetJob shows, and
+// teaches the ETA a completed run's stage profile (server/jobs/eta.h).
 #include "server/jobs/job_progress.h"
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <chrono>
+#include <thread>
 #include <vector>
 
 namespace mg::server {
 namespace {
 
-std::vector<pb::JobEvent> Forward(const std::vector<ProgressEvent>& events) {
-  EventHub hub;
-  ServiceMetrics metrics("test");
-  EtaEstimator eta;
-  std::atomic<double> latest_eta{0};
-  JobProgress progress("j", pb::PERPIXEL, &hub, &metrics, &eta, &latest_eta);
-  for (const ProgressEvent& e : events) progress.OnProgress(e);
-  progress.Finish();
+std::vector<pb::JobEvent> Drain(EventHub& hub) {
   auto sub = hub.Subscribe("j");
   std::vector<pb::JobEvent> out;
   pb::JobEvent e;
@@ -29,19 +23,96 @@ std::vector<pb::JobEvent> Forward(const std::vector<ProgressEvent>& events) {
   return out;
 }
 
-TEST(JobProgress, SummaryIsNoWarningANonFiniteRecoveryIs) {
+ProgressEvent Step(const char* stage, int iteration, int budget) {
+  ProgressEvent e;
+  e.kind = ProgressKind::kStep;
+  e.stage = stage;
+  e.resolution = 32;
+  e.iteration = iteration;
+  e.budget = budget;
+  return e;
+}
+
+pb::JobOptions Options() {
+  pb::JobOptions o;
+  o.set_method(pb::PERPIXEL);
+  o.set_iterations(4);
+  return o;
+}
+
+TEST(JobProgress, OnlyEngineWarningsAreWarnings) {
+  EventHub hub;
+  ServiceMetrics metrics("test");
+  EtaEstimator eta;
+  LiveProgress live;
+  JobProgress progress("j", Options(), &hub, &metrics, &eta, &live);
   ProgressEvent recovery;
+  recovery.kind = ProgressKind::kWarning;
   recovery.stage = "optimise";
   recovery.message = "non-finite step: restored last good state, lr halved";
   ProgressEvent done;
+  done.kind = ProgressKind::kDone;
   done.stage = "done";
-  done.iteration = 5;
-  done.message = R"({"method":"perpixel","nonfinite_events":0})";
-  const std::vector<pb::JobEvent> events = Forward({recovery, done});
+  done.summary_json = R"({"method":"perpixel","nonfinite_events":0})";
+  progress.OnProgress(recovery);
+  progress.OnProgress(done);
+  progress.Finish(true);
+  const std::vector<pb::JobEvent> events = Drain(hub);
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].kind(), pb::WARNING);
   EXPECT_EQ(events[1].kind(), pb::PROGRESS);
   EXPECT_EQ(events[1].stage(), "done");
+}
+
+TEST(JobProgress, LiveProgressFollowsTheSteps) {
+  EventHub hub;
+  ServiceMetrics metrics("test");
+  EtaEstimator eta;
+  LiveProgress live;
+  JobProgress progress("j", Options(), &hub, &metrics, &eta, &live);
+  progress.OnProgress(Step("optimise", 3, 4));
+  EXPECT_EQ(live.progress().stage(), "optimise");
+  EXPECT_EQ(live.progress().iteration(), 3);
+  EXPECT_EQ(live.progress().budget(), 4);
+}
+
+// A first run of 40 ms of "optimise" then 20 ms of "write": the second run
+// of the same options (another seed) is timed by that profile at every
+// event, where the first run had only the engine's estimate.
+TEST(JobProgress, ASecondRunIsTimedByTheFirstRunsProfile) {
+  EventHub hub;
+  ServiceMetrics metrics("test");
+  EtaEstimator eta;
+  auto run = [&](uint64_t seed, std::vector<double>* etas) {
+    pb::JobOptions o = Options();
+    o.set_seed(seed);
+    LiveProgress live;
+    JobProgress progress("j", o, &hub, &metrics, &eta, &live);
+    for (int i = 1; i <= 4; ++i) {
+      progress.OnProgress(Step("optimise", i, 4));
+      etas->push_back(live.eta_seconds());
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ProgressEvent write;
+    write.kind = ProgressKind::kStage;
+    write.stage = "write";
+    progress.OnProgress(write);
+    etas->push_back(live.eta_seconds());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    progress.Finish(true);
+  };
+  std::vector<double> first, second;
+  run(1, &first);
+  EXPECT_LT(first.front(), 0);  // no engine estimate, no profile: unknown
+  const double total = eta.EstimateJobSeconds(Options());
+  EXPECT_GT(total, 0.055);  // the whole first run, seed ignored
+  EXPECT_LT(total, 0.5);
+  run(2, &second);
+  // After step 1 of 4 three steps (~30 ms) and the write (~20 ms) remain;
+  // at the write only the write does.
+  EXPECT_NEAR(second[0], 0.050, 0.03);
+  EXPECT_GT(second[0], second[3]);
+  EXPECT_NEAR(second[4], 0.020, 0.015);
 }
 
 }  // namespace

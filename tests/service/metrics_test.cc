@@ -52,7 +52,7 @@ TEST(Metrics, ExposedAndValidByPromtool) {
         "mg_nonfinite_events_total",
         "mg_grpc_requests_total{code=\"OK\",method=\"SubmitJob\"} 1",
         "mg_upload_bytes_total", "# TYPE mg_job_loss gauge",
-        "mg_build_info{version="}) {
+        "mg_build_info{model_hash="}) {  // labels sorted by name
     EXPECT_NE(text.find(name), std::string::npos) << name << "\n" << text;
   }
   const std::string file = root + "/metrics.txt";

@@ -25,7 +25,8 @@ cv::Mat Decode(const std::string& bytes) {
 TEST(RelitPreview, SucceededJobDownloadsPreviewAndTurntable) {
   const std::string root = MakeTempDir("mg-preview-");
   WriteSyntheticCapture(root + "/capture", 3, 32);
-  ServerProcess server(root + "/data");
+  // The default size (the harness shrinks it for every other test).
+  ServerProcess server(root + "/data", {"--preview-resolution", "512"});
   ASSERT_TRUE(server.Start()) << "see " << server.log_path();
   auto stub = server.Stub();
   const auto files = ReadFolder(root + "/capture");
