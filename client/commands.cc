@@ -182,7 +182,7 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
   } else {
     std::cout << job.id() << std::endl;
     if (job.eta_seconds() > 0 && !args.watch) {
-      std::cerr << "estimated time: " << FormatSeconds(job.eta_seconds())
+      std::cerr << "estimated time: " << FormatDuration(job.eta_seconds())
                 << "\n";
     }
   }

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "client/exit_codes.h"
+#include "client/job_format.h"
 #include "client/output.h"
 #include "materialgan/v1/materialgan.grpc.pb.h"
 
@@ -54,7 +55,7 @@ std::string Describe(const pb::ServerInfo& info) {
   for (int r : l.resolutions()) s << " " << r;
   s << "\n  iterations: " << l.max_iterations() << "\n"
     << "  time budget: "
-    << (l.max_time_budget_s() > 0 ? FormatSeconds(l.max_time_budget_s())
+    << (l.max_time_budget_s() > 0 ? FormatDuration(l.max_time_budget_s())
                                   : "no limit")
     << "\n  holdout: " << l.max_holdout() << "\n"
     << "  turntable frames: " << l.max_turntable_frames() << "\n"

@@ -23,20 +23,6 @@ std::string ToJsonLine(const google::protobuf::Message& message) {
   return out;
 }
 
-std::string FormatSeconds(double seconds) {
-  if (!(seconds >= 0)) return "?";
-  long s = static_cast<long>(seconds + 0.5);
-  char buf[32];
-  if (s >= 3600) {
-    std::snprintf(buf, sizeof(buf), "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  } else if (s >= 60) {
-    std::snprintf(buf, sizeof(buf), "%ldm%02lds", s / 60, s % 60);
-  } else {
-    std::snprintf(buf, sizeof(buf), "%lds", s);
-  }
-  return buf;
-}
-
 namespace {
 
 std::string Losses(const pb::JobEvent& e) {
@@ -60,7 +46,7 @@ std::string Plain(const pb::JobEvent& e) {
       o << pb::JobState_Name(e.state());
       if (!e.message().empty()) o << ": " << e.message();
       if (e.eta_seconds() > 0)
-        o << " (eta " << FormatSeconds(e.eta_seconds()) << ")";
+        o << " (eta " << FormatDuration(e.eta_seconds()) << ")";
       break;
     case pb::WARNING:
       o << "warning: " << e.message();
@@ -71,7 +57,7 @@ std::string Plain(const pb::JobEvent& e) {
       if (e.resolution() > 0) o << " @" << e.resolution();
       if (e.iteration() > 0) o << " it " << e.iteration() << "/" << e.budget();
       o << Losses(e);
-      if (e.eta_seconds() > 0) o << " eta " << FormatSeconds(e.eta_seconds());
+      if (e.eta_seconds() > 0) o << " eta " << FormatDuration(e.eta_seconds());
   }
   return o.str();
 }
@@ -97,7 +83,7 @@ void EventPrinter::Print(const pb::JobEvent& e) {
               << e.start() << " " << e.iteration() << "/" << e.budget()
               << Losses(e);
     if (e.eta_seconds() > 0)
-      std::cerr << " eta " << FormatSeconds(e.eta_seconds());
+      std::cerr << " eta " << FormatDuration(e.eta_seconds());
     std::cerr << std::flush;
     bar_open_ = true;
     return;

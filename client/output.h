@@ -13,7 +13,6 @@ namespace pb = ::materialgan::v1;
 
 // One-line JSON with proto field names and enum names ("state":"QUEUED").
 std::string ToJsonLine(const google::protobuf::Message& message);
-std::string FormatSeconds(double seconds);  // "1h02m", "3m05s", "12s"
 
 // Renders watch events: JSON lines on stdout with --json; otherwise a
 // redrawn bar on a terminal (stderr) or throttled plain lines (stdout), and the
