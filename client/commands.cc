@@ -70,8 +70,10 @@ bool CollectFiles(const std::vector<std::string>& inputs,
   if (inputs.size() == 1 && fs::is_directory(inputs[0], ec)) {
     for (const auto& entry : fs::directory_iterator(inputs[0], ec)) {
       const fs::path& p = entry.path();
+      // report.json: mgregister's report, for the photos it dropped.
       if (entry.is_regular_file() &&
-          (IsImage(p) || kCalibration.count(p.filename().string()))) {
+          (IsImage(p) || kCalibration.count(p.filename().string()) ||
+           p.filename() == "report.json")) {
         files->push_back(p);
       }
     }

@@ -4,15 +4,16 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 
 #include "core/engine/catch_all.h"
 #include "core/io/capture_io.h"
 #include "core/io/image_io.h"
 #include "core/io/registration/photo_io.h"
+#include "core/io/registration/report_json.h"
 #include "server/api/grpc_status.h"
 #include "server/api/request_hash.h"
 #include "server/api/server_info.h"
@@ -122,8 +123,10 @@ grpc::Status MaterialGanService::SubmitJob(
 Status MaterialGanService::CheckUploadedFiles(const pb::SubmitHeader& header,
                                               const std::string& dir) {
   if (!header.has_raw_photos()) {
-    // The checks LoadCapture makes when the job runs.
-    return CheckCaptureFolder(dir).status();
+    // The checks LoadCapture, then the job's report.json reader, make when
+    // the job runs.
+    MG_ASSIGN_OR_RETURN(CaptureFacts facts, CheckCaptureFolder(dir));
+    return ReadCaptureRegistrationReport(dir, facts.views).status();
   }
   // Registration reads every photo with ReadPhoto: one at a time here.
   for (const auto& entry : fs::directory_iterator(dir)) {
@@ -494,9 +497,9 @@ grpc::Status MaterialGanService::DeleteTenantData(
       });
 }
 
-grpc::Status MaterialGanService::GetServerInfo(
-    grpc::ServerContext* ctx, const pb::GetServerInfoRequest*,
-    pb::ServerInfo* reply) {
+grpc::Status MaterialGanService::GetServerInfo(grpc::ServerContext* ctx,
+                                               const pb::GetServerInfoRequest*,
+                                               pb::ServerInfo* reply) {
   return Handle("GetServerInfo", ctx, [&](const std::string&) -> Status {
     *reply = MakeServerInfo(*d_.config, upload_limits(), d_.model_files,
                             d_.model_fingerprint);

@@ -14,6 +14,7 @@
 #include "core/engine/optim/reconstruct.h"
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
+#include "core/io/registration/report_json.h"
 #include "core/io/relit_preview.h"
 #include "core/io/result_writer.h"
 #include "server/jobs/job_options.h"
@@ -107,6 +108,11 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   } else {
     Announce(progress, "decode");
     MG_ASSIGN_OR_RETURN(capture, LoadCapture(paths.input));
+    // A capture registered by mgregister may carry its report.json.
+    MG_ASSIGN_OR_RETURN(
+        std::vector<PhotoReport> reports,
+        ReadCaptureRegistrationReport(paths.input, capture.num_views()));
+    warnings = DroppedPhotoWarnings(reports);
   }
   if (Status s = checkpoint.Commit(); !s.ok()) {
     spdlog::warn("job {}: {}", record.job.id(), s.ToString());
@@ -131,9 +137,8 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   RemoveTree(partial);
   MG_RETURN_IF_ERROR(WriteReconstruction(result, partial));
   // preview.png (and turntable.mp4 when asked): docs/maps.md.
-  MG_RETURN_IF_ERROR(
-      WriteRelitPreview(result.maps, partial, options.turntable_frames(),
-                        preview_resolution_));
+  MG_RETURN_IF_ERROR(WriteRelitPreview(
+      result.maps, partial, options.turntable_frames(), preview_resolution_));
   if (!registration_report.empty()) {
     std::ofstream(partial + "/registration.json") << registration_report;
   }

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "core/io/capture_io.h"
+#include "core/io/registration/report_json.h"
 #include "server/upload/image_header.h"
 #include "server/util/files.h"
 #include "server/util/utf8.h"
@@ -17,6 +18,11 @@ namespace {
 bool IsCalibration(const std::string& name) {
   return std::find(std::begin(kCalibrationFiles), std::end(kCalibrationFiles),
                    name) != std::end(kCalibrationFiles);
+}
+// The text files of a registered capture: calibration and, from
+// mgregister, the registration report.
+bool IsCaptureText(const std::string& name) {
+  return IsCalibration(name) || name == kRegistrationReportFile;
 }
 constexpr int64_t kMaxCalibrationBytes = 1 << 20;
 // Twice this still fits in int64_t, so the saturating sum cannot wrap.
@@ -98,12 +104,12 @@ Status UploadReceiver::CheckHeader() const {
         std::to_string(num_images_) + " images exceed the server's limit of " +
         std::to_string(limits_.max_images) + " per job (--max-images)");
   }
-  if (header_.files_size() > limits_.max_images + 4) {
+  if (header_.files_size() > limits_.max_images + 5) {
     return InvalidArgumentError(std::to_string(header_.files_size()) +
                                 " files listed: a capture is at most " +
                                 std::to_string(limits_.max_images) +
-                                " photos (--max-images) and 4 calibration "
-                                "files");
+                                " photos (--max-images), 4 calibration "
+                                "files and report.json");
   }
   std::set<std::string> seen;
   for (const pb::FileInfo& f : header_.files()) {
@@ -117,16 +123,19 @@ Status UploadReceiver::CheckHeader() const {
                                   std::to_string(f.size()) + ")");
     }
     bool image = HasImageExtension(n);
-    if (!image && (raw || !IsCalibration(n))) {
+    if (!image && (raw || !IsCaptureText(n))) {
       return InvalidArgumentError(
           "file " + n + " is not accepted: send PNG/JPEG photos" +
           (raw ? std::string()
                : " and the calibration files camera_pos.txt, "
                  "light_pos.txt, image_size.txt, "
-                 "light_power.txt"));
+                 "light_power.txt (and mgregister's report.json)"));
     }
     if (!image && f.size() > kMaxCalibrationBytes) {
-      return InvalidArgumentError("calibration file " + n + " is too large");
+      return InvalidArgumentError("file " + n + " is too large (" +
+                                  std::to_string(f.size()) +
+                                  " bytes; text files are at most " +
+                                  std::to_string(kMaxCalibrationBytes) + ")");
     }
     if (image && !raw) MG_RETURN_IF_ERROR(CheckPhotoName(n));
   }

@@ -1,6 +1,6 @@
 # libFuzzer targets for the parsers that read what clients send: the
-# SubmitJob header checks, image headers, calibration files, capture JSON
-# and the torch.save reader. A project of its own (scripts/fuzz configures
+# SubmitJob header checks, image headers, calibration files, capture JSON,
+# the registration report and the torch.save reader. A project of its own (scripts/fuzz configures
 # it with clang in build-fuzz/), never part of the main build or CI.
 cmake_minimum_required(VERSION 3.18)
 project(mgfuzz LANGUAGES CXX)
@@ -38,6 +38,7 @@ add_library(mgfuzz_code STATIC
   ${MG_ROOT}/core/io/capture_io.cc
   ${MG_ROOT}/core/io/cv_tensor.cc
   ${MG_ROOT}/core/io/image_io.cc
+  ${MG_ROOT}/core/io/registration/report_reader.cc
   ${MG_ROOT}/server/jobs/job_options.cc
   ${MG_ROOT}/server/upload/image_header.cc
   ${MG_ROOT}/server/upload/upload_receiver.cc
@@ -50,7 +51,8 @@ target_link_libraries(mgfuzz_code PUBLIC ${TORCH_LIBRARIES} ${OpenCV_LIBS}
                       protobuf::libprotobuf nlohmann_json::nlohmann_json)
 target_link_options(mgfuzz_code PUBLIC -fsanitize=address,undefined)
 
-foreach(target upload_header image_header calibration capture_json torch_file)
+foreach(target upload_header image_header calibration capture_json
+               registration_report torch_file)
   add_executable(fuzz_${target} ${target}_fuzzer.cc)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

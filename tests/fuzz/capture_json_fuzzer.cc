@@ -1,6 +1,6 @@
-// The public capture JSON (docs: core/io/capture_io.h). The server never
-// parses registration reports (report.json is only written), so this is
-// the JSON a client can hand the code.
+// The public capture JSON (docs: core/io/capture_io.h), one of the JSON
+// formats a capture can come in; registration_report_fuzzer.cc has the
+// other (report.json).
 #include <cstdint>
 
 #include "core/io/capture_io.h"

@@ -2,7 +2,9 @@
 # CI): a full ASan build of the engine costs too much on 2 cores, so only
 # the code that takes client input or is shared between threads is built:
 #   mg_asan_units (ASan + UBSan): submit checks, upload gate, SQLite store,
-#     event hub, capture/calibration parsers, tokens, data-dir lock.
+#     event hub, capture/calibration parsers, the registration report
+#     reader, tokens, data-dir lock (registration links in: the submit
+#     checks call ValidateRegistrationOptions).
 #   mg_tsan_units (TSan): event hub, upload gate and the store under racing
 #     inserts; no LibTorch threads (they give TSan false reports).
 # A project of its own so that it never shares the main build's objects.
@@ -14,7 +16,9 @@ get_filename_component(MG_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 set(THREADS_PREFER_PTHREAD_FLAG ON)
 find_package(Threads REQUIRED)
 find_package(Torch REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)
@@ -64,6 +68,16 @@ add_executable(mg_asan_units ${MG_THREADED_SOURCES} ${MG_THREADED_TESTS}
   ${MG_ROOT}/core/io/capture_io.cc
   ${MG_ROOT}/core/io/cv_tensor.cc
   ${MG_ROOT}/core/io/image_io.cc
+  ${MG_ROOT}/core/io/registration/blur_estimate.cc
+  ${MG_ROOT}/core/io/registration/calibration.cc
+  ${MG_ROOT}/core/io/registration/corner_matching.cc
+  ${MG_ROOT}/core/io/registration/frame_geometry.cc
+  ${MG_ROOT}/core/io/registration/photo_io.cc
+  ${MG_ROOT}/core/io/registration/rectify.cc
+  ${MG_ROOT}/core/io/registration/register.cc
+  ${MG_ROOT}/core/io/registration/report_json.cc
+  ${MG_ROOT}/core/io/registration/report_reader.cc
+  ${MG_ROOT}/core/io/registration/tag_detector.cc
   ${MG_ROOT}/server/api/auth.cc
   ${MG_ROOT}/server/api/request_hash.cc
   ${MG_ROOT}/server/app/data_dir_lock.cc
@@ -72,12 +86,14 @@ add_executable(mg_asan_units ${MG_THREADED_SOURCES} ${MG_THREADED_TESTS}
   ${MG_ROOT}/server/upload/upload_receiver.cc
   ${MG_ROOT}/server/util/utf8.cc
   ${MG_ROOT}/tests/io/capture_io_test.cc
+  ${MG_ROOT}/tests/registration/report_json_test.cc
   ${MG_ROOT}/tests/service/submit_checks_test.cc)
 mg_sanitized(mg_asan_units
   "-fsanitize=address,undefined;-fno-sanitize-recover=undefined")
 target_compile_options(mg_asan_units PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(mg_asan_units PRIVATE ${TORCH_LIBRARIES} ${OpenCV_LIBS}
-  nlohmann_json::nlohmann_json gRPC::grpc++ OpenSSL::Crypto)
+  nlohmann_json::nlohmann_json gRPC::grpc++ OpenSSL::Crypto
+  PkgConfig::APRILTAG)
 
 add_executable(mg_tsan_units ${MG_THREADED_SOURCES} ${MG_THREADED_TESTS})
 mg_sanitized(mg_tsan_units "-fsanitize=thread")

@@ -12,6 +12,7 @@
 
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
+#include "core/io/registration/report_json.h"
 
 namespace fs = std::filesystem;
 
@@ -82,7 +83,7 @@ int main(int argc, char** argv) {
     std::cerr << "mgregister: " << written.ToString() << "\n";
     return 1;
   }
-  const fs::path report_path = fs::path(out_dir) / "report.json";
+  const fs::path report_path = fs::path(out_dir) / mg::kRegistrationReportFile;
   std::ofstream report(report_path);
   report << result->report_json;
   if (!report) {

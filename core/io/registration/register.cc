@@ -16,6 +16,7 @@
 #include "core/io/registration/frame_geometry.h"
 #include "core/io/registration/photo_io.h"
 #include "core/io/registration/rectify.h"
+#include "core/io/registration/report_json.h"
 
 namespace mg {
 namespace {

@@ -50,7 +50,7 @@ struct RegistrationResult {
   Capture capture;  // rectified photos at full resolution + geometry
   std::vector<PhotoReport> reports;  // one per input photo, input order
   CameraReport camera;
-  std::string report_json;
+  std::string report_json;  // report.json (report_json.h)
 };
 
 // The option and photo-list checks RegisterPhotos starts with
@@ -63,10 +63,5 @@ Status ValidateRegistrationOptions(const std::vector<std::string>& files,
 // usable photos (FAILED_PRECONDITION listing every photo's reason).
 StatusOr<RegistrationResult> RegisterPhotos(
     const std::vector<std::string>& files, const RegistrationOptions& options);
-
-// report.json: options, camera, resolution and one entry per input photo
-// (file, used, reason | index, tags_found, reprojection_px, ...).
-std::string RegistrationReportJson(const RegistrationResult& result,
-                                   const RegistrationOptions& options);
 
 }  // namespace mg

@@ -1,6 +1,6 @@
-#include <nlohmann/json.hpp>
+#include "core/io/registration/report_json.h"
 
-#include "core/io/registration/register.h"
+#include <nlohmann/json.hpp>
 
 namespace mg {
 
