@@ -5,11 +5,11 @@
 namespace mg::server {
 
 LeaseKeeper::LeaseKeeper(ClusterStore* store, double lease_seconds,
-                         int max_crashes,
+                         ClusterStore::CrashVerdict quarantine,
                          std::function<void(const JobRecord&)> on_requeued)
     : store_(store),
       lease_ms_(static_cast<int64_t>(lease_seconds * 1000)),
-      max_crashes_(max_crashes),
+      quarantine_(std::move(quarantine)),
       on_requeued_(std::move(on_requeued)),
       last_renewed_(std::chrono::steady_clock::now()) {
   thread_ = std::thread([this] { Loop(); });
@@ -46,7 +46,7 @@ void LeaseKeeper::Loop() {
     if (now >= next) {
       RenewOnce();
       StatusOr<std::vector<JobRecord>> requeued =
-          store_->RequeueExpired(max_crashes_);
+          store_->RequeueExpired(quarantine_);
       for (const JobRecord& r :
            requeued.ok() ? *requeued : std::vector<JobRecord>()) {
         spdlog::warn(

@@ -24,8 +24,10 @@ class LeaseKeeper {
     kCancelRequested,  // cancelled through some replica: stop as cancelled
   };
   using OnVerdict = std::function<void(Verdict)>;
+  // `quarantine` decides on the dead replicas' jobs (RequeueExpired);
   // `on_requeued` sees the jobs RequeueExpired changed (to publish them).
-  LeaseKeeper(ClusterStore* store, double lease_seconds, int max_crashes,
+  LeaseKeeper(ClusterStore* store, double lease_seconds,
+              ClusterStore::CrashVerdict quarantine,
               std::function<void(const JobRecord&)> on_requeued);
   ~LeaseKeeper();
 
@@ -43,7 +45,7 @@ class LeaseKeeper {
 
   ClusterStore* store_;
   const int64_t lease_ms_;
-  const int max_crashes_;
+  const ClusterStore::CrashVerdict quarantine_;
   std::function<void(const JobRecord&)> on_requeued_;
   std::mutex mu_;
   std::map<std::string, OnVerdict> tracked_;

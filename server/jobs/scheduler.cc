@@ -36,7 +36,8 @@ Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
       cluster_(store->cluster()) {
   if (cluster_) {
     leases_ = std::make_unique<LeaseKeeper>(
-        cluster_, config_.lease_seconds, config_.max_crashes,
+        cluster_, config_.lease_seconds,
+        [this](JobRecord* r) { return QuarantineIfCrashed(r); },
         [this](const JobRecord& r) {
           PublishState(r,
                        r.job.state() == pb::QUEUED
@@ -64,10 +65,7 @@ Status Scheduler::Recover() {
   std::lock_guard<std::mutex> lock(mu_);
   for (JobRecord& r : pending) {
     std::string note = "queued (recovered after restart)";
-    if (r.job.state() == pb::RUNNING &&
-        QuarantineIfCrashLoop(&r,
-                              PathsFor(config_.data_dir, r.job.id()).progress,
-                              config_.max_crashes, NowUnixMs())) {
+    if (r.job.state() == pb::RUNNING && QuarantineIfCrashed(&r)) {
       MG_RETURN_IF_ERROR(store_->Update(r));
       metrics_->jobs_finished("failed").Increment();
       PublishState(r, r.job.error(), 0);
@@ -83,7 +81,7 @@ Status Scheduler::Recover() {
       LogJob(spdlog::level::info, r.job.id(), "{}", note);
     }
     queue_.push_back(r.job.id());
-    queued_options_[r.job.id()] = r.job.options();
+    queued_options_[r.job.id()] = {r.job.options(), InputShape(r.job)};
     int position = 0;
     PublishState(r, note, QueuedEtaLocked(r.job.id(), &position));
   }
@@ -103,6 +101,12 @@ Status Scheduler::Recover() {
   metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
   RefreshGauges();
   return OkStatus();
+}
+
+bool Scheduler::QuarantineIfCrashed(JobRecord* record) const {
+  return QuarantineIfCrashLoop(
+      record, PathsFor(config_.data_dir, record->job.id()).progress,
+      config_.max_crashes, NowUnixMs());
 }
 
 Status Scheduler::RecoverShared() {
@@ -126,7 +130,9 @@ Status Scheduler::RecoverShared() {
   }
   // Jobs of replicas that died; live replicas' runs are left alone.
   MG_ASSIGN_OR_RETURN(std::vector<JobRecord> requeued,
-                      cluster_->RequeueExpired(config_.max_crashes));
+                      cluster_->RequeueExpired([this](JobRecord* r) {
+                        return QuarantineIfCrashed(r);
+                      }));
   for (const JobRecord& r : requeued) {
     PublishState(r,
                  r.job.state() == pb::QUEUED
@@ -236,10 +242,12 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
   }
   if (queued && cluster_) {
     PublishState(*record, "accepted",
-                 eta_->EstimateJobSeconds(record->job.options()));
+                 eta_->EstimateJobSeconds(record->job.options(),
+                                          InputShape(record->job)));
   } else if (queued) {
     queue_.push_back(record->job.id());
-    queued_options_[record->job.id()] = record->job.options();
+    queued_options_[record->job.id()] = {record->job.options(),
+                                         InputShape(record->job)};
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     int position = 0;
     PublishState(*record, "accepted",
@@ -322,14 +330,19 @@ Status Scheduler::AdmitCost(const pb::JobOptions& options,
 void Scheduler::Decorate(pb::Job* job) {
   std::lock_guard<std::mutex> lock(mu_);
   if (auto it = running_.find(job->id()); it != running_.end()) {
-    job->set_eta_seconds(it->second->live.eta_seconds());
+    // Taken by a worker that has not published its first estimate yet.
+    const double live = it->second->live.eta_seconds();
+    job->set_eta_seconds(
+        live >= 0 ? live
+                  : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
     *job->mutable_progress() = it->second->live.progress();
   } else if (job->state() == pb::QUEUED) {
     int position = 0;
     double eta = QueuedEtaLocked(job->id(), &position);
     // Not in the queue any more: a worker has just taken it.
-    job->set_eta_seconds(eta >= 0 ? eta
-                                  : eta_->EstimateJobSeconds(job->options()));
+    job->set_eta_seconds(
+        eta >= 0 ? eta
+                 : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
     job->set_queue_position(position);
   }
 }
@@ -342,12 +355,17 @@ double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
     auto opts = queued_options_.find(q);
     double est = opts == queued_options_.end()
                      ? 0
-                     : eta_->EstimateJobSeconds(opts->second);
+                     : eta_->EstimateJobSeconds(opts->second.options,
+                                                opts->second.shape);
     if (q == id) return ahead / std::max(1, config_.workers) + est;
     ahead += est;
     ++*position;
   }
   return -1;
+}
+
+CaptureShape Scheduler::InputShape(const pb::Job& job) const {
+  return CaptureShapeOf(job, PathsFor(config_.data_dir, job.id()).input);
 }
 
 void Scheduler::PublishState(const JobRecord& r, const std::string& message,
@@ -427,7 +445,7 @@ void Scheduler::Execute(const std::string& id,
   auto got = store_->Get(id);
   if (!got.ok()) {
     LogJob(spdlog::level::err, id, "cannot load record: {}",
-                  got.status().ToString());
+           got.status().ToString());
     return;
   }
   JobRecord r = std::move(got).value();
@@ -456,8 +474,7 @@ void Scheduler::Execute(const std::string& id,
     r.job.set_error_code(pb::JOB_ERROR_RESOURCE_EXHAUSTED);
     r.job.set_finished_unix_ms(NowUnixMs());
     if (Status s = store_->Update(r); !s.ok()) {
-      LogJob(spdlog::level::err, id, "cannot record outcome: {}",
-             s.ToString());
+      LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
     }
     metrics_->jobs_finished("failed").Increment();
     PublishState(r, r.job.error(), 0);
@@ -502,6 +519,11 @@ void Scheduler::ClusterWorkerLoop() {
     }
     JobRecord r = std::move(**claimed);
     const std::string id = r.job.id();
+    // Only after the claim commits RUNNING (the claim picks the job): a
+    // death in between finds the previous run's mark and counts no crash.
+    if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
+      LogJob(spdlog::level::warn, id, "{}", s.ToString());
+    }
     auto run = std::make_shared<RunningJob>();
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -551,7 +573,8 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
         1000);
   }
   RefreshGauges();
-  double estimate = eta_->EstimateJobSeconds(r.job.options());
+  double estimate =
+      eta_->EstimateJobSeconds(r.job.options(), InputShape(r.job));
   run->live.set_eta_seconds(estimate);
   PublishState(r, "running (attempt " + std::to_string(r.job.attempts()) + ")",
                estimate);
@@ -562,8 +585,7 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
   ScopedLogFields log_scope(fields);  // also the engine's lines of this run
   spdlog::info("running (attempt {})", r.job.attempts());
 
-  JobProgress progress(id, r.job.options(), hub_, metrics_, eta_,
-                       &run->live);
+  JobProgress progress(id, r.job.options(), hub_, metrics_, eta_, &run->live);
   auto t0 = std::chrono::steady_clock::now();
   StatusOr<JobRunResult> result = runner_->Run(r, &progress, &run->token);
   const std::string failed_stage = progress.stage();
@@ -600,10 +622,10 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
   } else {
     r.job.set_state(pb::FAILED);
     r.job.set_error(result.status().ToString());
-    r.job.set_error_code(JobErrorCodeFor(
-        result.status(), failed_stage,
-        NeedsModel(NormalizeJobOptions(r.job.options())) &&
-            model_fingerprint_.empty()));
+    r.job.set_error_code(
+        JobErrorCodeFor(result.status(), failed_stage,
+                        NeedsModel(NormalizeJobOptions(r.job.options())) &&
+                            model_fingerprint_.empty()));
     outcome = "failed";
   }
   r.stored_bytes = TreeBytes(PathsFor(config_.data_dir, id).dir);
@@ -618,7 +640,7 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
   PublishState(r, outcome == "failed" ? r.job.error() : outcome, 0);
   if (outcome == "failed") {
     LogJob(spdlog::level::warn, id, "failed after {:.1f} s: {}", seconds,
-                 r.job.error());
+           r.job.error());
   } else {
     LogJob(spdlog::level::info, id, "{} after {:.1f} s", outcome, seconds);
   }

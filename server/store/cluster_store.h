@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -38,10 +39,16 @@ class ClusterStore {
   // Extends this replica's registration and its leases on `ids`.
   virtual StatusOr<std::vector<LeaseCheck>> Renew(
       const std::vector<std::string>& ids, int64_t lease_ms) = 0;
-  // RUNNING jobs whose lease expired (their replica died) go back to QUEUED
-  // with crashes + 1, or to FAILED (crash loop) once crashes reach
-  // `max_crashes`. Returns the changed records.
-  virtual StatusOr<std::vector<JobRecord>> RequeueExpired(int max_crashes) = 0;
+  // For a job whose replica died while running it: updates job.crashes and,
+  // at the crash limit, makes the record FAILED and returns true
+  // (QuarantineIfCrashLoop, server/jobs/quarantine.h, reads the job's
+  // progress mark, which the store does not know of).
+  using CrashVerdict = std::function<bool(JobRecord*)>;
+  // RUNNING jobs whose lease expired (their replica died) go back to QUEUED,
+  // or stay as `quarantine` made them when it returns true. Returns the
+  // changed records.
+  virtual StatusOr<std::vector<JobRecord>> RequeueExpired(
+      const CrashVerdict& quarantine) = 0;
   // Asks whichever replica runs `id` to cancel it at its next step.
   virtual Status RequestCancel(const std::string& id) = 0;
 

@@ -538,7 +538,8 @@ StatusOr<std::vector<LeaseCheck>> PgJobStore::Renew(
   return out;
 }
 
-StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(int max_crashes) {
+StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(
+    const CrashVerdict& quarantine) {
   std::lock_guard<std::mutex> lock(mu_);
   Transaction tx(db_.get());
   MG_RETURN_IF_ERROR(tx.Begin());
@@ -552,19 +553,8 @@ StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(int max_crashes) {
   for (int i = 0; i < rows.size(); ++i) {
     JobRecord& r = changed[i];
     MG_RETURN_IF_ERROR(ReadRecord(rows, i, &r));
-    const std::string dead = r.job.replica();
-    r.job.set_crashes(r.job.crashes() + 1);
     r.job.clear_replica();
-    if (r.job.crashes() >= max_crashes) {
-      r.job.set_state(pb::FAILED);
-      r.job.set_error_code(pb::JOB_ERROR_CRASH_LOOP);
-      r.job.set_error("quarantined: " + std::to_string(r.job.crashes()) +
-                      " runs ended with their server dying (last: replica " +
-                      dead + ")");
-      r.job.set_finished_unix_ms(NowUnixMs());
-    } else {
-      r.job.set_state(pb::QUEUED);
-    }
+    if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
     MG_RETURN_IF_ERROR(WriteRow(r, "TRUE", {}).status());
     r.version += 1;
   }

@@ -49,7 +49,8 @@ class PgJobStore : public JobStore, public ClusterStore {
   StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) override;
   StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<std::string>& ids,
                                           int64_t lease_ms) override;
-  StatusOr<std::vector<JobRecord>> RequeueExpired(int max_crashes) override;
+  StatusOr<std::vector<JobRecord>> RequeueExpired(
+      const CrashVerdict& quarantine) override;
   Status RequestCancel(const std::string& id) override;
   Status AppendEvents(
       const std::vector<std::pair<std::string, pb::JobEvent>>& events) override;

@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <filesystem>
 #include <set>
 #include <thread>
 
+#include "server/jobs/progress_mark.h"
+#include "server/jobs/quarantine.h"
 #include "server/store/pg_job_store.h"
 #include "tests/service/harness.h"
 #include "tests/service/postgres_server.h"
@@ -27,6 +30,19 @@ class PgClusterStore : public ::testing::Test {
     a_ = OpenStore("replica-a");
     b_ = OpenStore("replica-b");
     ASSERT_TRUE(a_ && b_);
+    marks_ = MakeTempDir("mg-pg-marks-");
+  }
+  void TearDown() override { std::filesystem::remove_all(marks_); }
+  std::string MarkPath(const std::string& id) const {
+    return marks_ + "/" + id;
+  }
+  // The scheduler's verdict (Scheduler::QuarantineIfCrashed) on marks kept
+  // in marks_/<id>.
+  server::ClusterStore::CrashVerdict Verdict(int max_crashes) const {
+    return [this, max_crashes](JobRecord* r) {
+      return server::QuarantineIfCrashLoop(r, MarkPath(r->job.id()),
+                                           max_crashes, 1000);
+    };
   }
   std::unique_ptr<PgJobStore> OpenStore(const std::string& replica) {
     auto s = PgJobStore::Open(url_, replica);
@@ -42,7 +58,7 @@ class PgClusterStore : public ::testing::Test {
   }
 
   std::unique_ptr<PostgresServer> pg_;
-  std::string url_;
+  std::string url_, marks_;
   std::unique_ptr<PgJobStore> a_, b_;
 };
 
@@ -112,7 +128,7 @@ TEST_F(PgClusterStore, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   ASSERT_TRUE(got.ok() && got->has_value());
   JobRecord stale = **got;
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  auto requeued = b_->RequeueExpired(/*max_crashes=*/3);
+  auto requeued = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
   ASSERT_TRUE(requeued.ok());
   ASSERT_EQ(requeued->size(), 1u);
   EXPECT_EQ((*requeued)[0].job.state(), pb::QUEUED);
@@ -138,15 +154,50 @@ TEST_F(PgClusterStore, CrashesAcrossReplicasQuarantineAtTheLimit) {
   for (int crash = 1; crash <= 2; ++crash) {
     PgJobStore* runner = crash % 2 ? a_.get() : b_.get();
     ASSERT_TRUE(runner->Claim(1)->has_value());
+    // Each run starts where the last one got and dies before its next mark.
+    ASSERT_TRUE(server::BeginRun(MarkPath("poison")).ok());
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    auto changed = a_->RequeueExpired(/*max_crashes=*/2);
+    auto changed = a_->RequeueExpired(Verdict(/*max_crashes=*/2));
     ASSERT_TRUE(changed.ok());
     ASSERT_EQ(changed->size(), 1u);
     EXPECT_EQ((*changed)[0].job.crashes(), crash);
+    EXPECT_TRUE((*changed)[0].job.replica().empty());
   }
   auto job = a_->Get("poison");
   EXPECT_EQ(job->job.state(), pb::FAILED);
   EXPECT_EQ(job->job.error_code(), pb::JOB_ERROR_CRASH_LOOP);
+  EXPECT_NE(job->job.error().find("crashed the server 2 times"),
+            std::string::npos)
+      << job->job.error();
+  EXPECT_FALSE(b_->Claim(kLeaseMs)->has_value()) << "quarantined job ran";
+}
+
+TEST_F(PgClusterStore, ARunThatAdvancedIsNoCrash) {
+  Queue("slow");
+  const std::string mark = MarkPath("slow");
+  // Two earlier deaths without progress: one more would quarantine it.
+  for (int crash = 1; crash <= 2; ++crash) {
+    ASSERT_TRUE(a_->Claim(1)->has_value());
+    ASSERT_TRUE(server::BeginRun(mark).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    auto changed = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
+    ASSERT_TRUE(changed.ok() && changed->size() == 1u);
+    EXPECT_EQ((*changed)[0].job.crashes(), crash);
+  }
+  // This run gets past its start (decoded, then steps) before it dies.
+  ASSERT_TRUE(a_->Claim(1)->has_value());
+  ASSERT_TRUE(server::BeginRun(mark).ok());
+  server::ProgressMark advanced = server::ReadProgressMark(mark);
+  advanced.reached = (int64_t{1} << 32) | 40;
+  ASSERT_TRUE(server::WriteProgressMark(mark, advanced).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto changed = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
+  ASSERT_TRUE(changed.ok());
+  ASSERT_EQ(changed->size(), 1u);
+  EXPECT_EQ((*changed)[0].job.state(), pb::QUEUED);
+  EXPECT_EQ((*changed)[0].job.crashes(), 0) << "progress resets the count";
+  EXPECT_EQ(b_->Get("slow")->job.crashes(), 0);
+  EXPECT_TRUE(b_->Claim(kLeaseMs)->has_value());
 }
 
 TEST_F(PgClusterStore, ADrainHandBackIsNoCrash) {

@@ -130,7 +130,8 @@ TEST_F(Replicas, AKilledReplicasJobFinishesOnAnother) {
       << ByName(survivor)->log_path();
   EXPECT_EQ(done.replica(), survivor);
   EXPECT_EQ(done.attempts(), 2);
-  EXPECT_EQ(done.crashes(), 1);
+  // The killed run got past decoding: a death after progress is no crash.
+  EXPECT_EQ(done.crashes(), 0);
 
   // One numbered story across both runs: strictly increasing, ending once.
   auto ctx = Context();
@@ -149,6 +150,73 @@ TEST_F(Replicas, AKilledReplicasJobFinishesOnAnother) {
   ClientResult downloaded =
       Client(ByName(survivor), {"download", job.id(), root_ + "/out"});
   EXPECT_EQ(downloaded.exit_code, 0) << downloaded.err;
+}
+
+TEST_F(Replicas, ACrashLoopIsQuarantinedWhenItsLeaseExpires) {
+  // As RunHardening.CrashLoopIsQuarantinedAtStartUp on the embedded store:
+  // marks only after decoding, so every run after the first dies without
+  // advancing. Each run is a new replica; the next one takes the expired
+  // lease over.
+  auto replica = [&](const std::string& name) {
+    return std::make_unique<ServerProcess>(
+        root_ + "/data",
+        std::vector<std::string>{"--store", url_, "--replica", name,
+                                 "--lease-seconds", kLeaseSeconds, "--workers",
+                                 "1", "--max-crashes", "2",
+                                 "--checkpoint-seconds", "3600"},
+        root_ + "/" + name + ".log");
+  };
+  std::string id;
+  for (int run = 1; run <= 3; ++run) {
+    const std::string name = "r" + std::to_string(run);
+    auto server = replica(name);
+    ASSERT_TRUE(server->Start()) << server->log_path();
+    if (id.empty()) id = Submit(server.get(), kEndless, 1).id();
+    pb::Job last;
+    ASSERT_TRUE(
+        WaitForState(server->Stub().get(), id, pb::RUNNING, 30, &last) &&
+        last.replica() == name)
+        << "run " << run << ": " << pb::JobState_Name(last.state()) << " on "
+        << last.replica() << " " << last.error();
+    EXPECT_EQ(last.crashes(), std::max(0, run - 2)) << "run " << run;
+    // Past the claim (BeginRun follows it); the first run also decodes.
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(run == 1 ? 1000 : 300));
+    server->Kill9();
+  }
+  auto survivor = replica("last");
+  ASSERT_TRUE(survivor->Start()) << survivor->log_path();
+  auto stub = survivor->Stub();
+  pb::Job job;
+  ASSERT_TRUE(WaitForState(stub.get(), id, pb::FAILED, 30, &job))
+      << pb::JobState_Name(job.state()) << "; see " << survivor->log_path();
+  EXPECT_EQ(job.error_code(), pb::JOB_ERROR_CRASH_LOOP);
+  EXPECT_EQ(job.crashes(), 2);
+  EXPECT_NE(job.error().find("crashed the server 2 times"), std::string::npos)
+      << job.error();
+  EXPECT_EQ(job.attempts(), 3) << "quarantined, yet it ran again";
+}
+
+TEST_F(Replicas, GracefulHandBacksNeverCount) {
+  std::string id;
+  for (int run = 1; run <= 3; ++run) {
+    const std::string name = "r" + std::to_string(run);
+    ServerProcess server(root_ + "/data",
+                         {"--store", url_, "--replica", name, "--lease-seconds",
+                          kLeaseSeconds, "--workers", "1", "--max-crashes", "1",
+                          "--checkpoint-seconds", "3600"},
+                         root_ + "/" + name + ".log");
+    ASSERT_TRUE(server.Start()) << server.log_path();
+    if (id.empty()) id = Submit(&server, kEndless, 1).id();
+    pb::Job last;
+    ASSERT_TRUE(WaitForState(server.Stub().get(), id, pb::RUNNING, 30, &last) &&
+                last.replica() == name)
+        << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
+        << last.error();
+    EXPECT_EQ(last.crashes(), 0) << "run " << run;
+    EXPECT_EQ(last.attempts(), run);
+    EXPECT_EQ(server.Terminate(), 0);
+  }
 }
 
 TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
