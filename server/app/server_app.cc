@@ -240,7 +240,7 @@ int RunServer(const ServerConfig& config) {
           log->Append(id, e);
         });
   }
-  EtaEstimator eta;
+  EtaEstimator eta(model.get());
   JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds,
                    config.preview_resolution);
   Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,

@@ -2,20 +2,26 @@
 
 #include <algorithm>
 
+#include "core/engine/optim/work_ledger.h"
 #include "server/jobs/job_options.h"
 
 namespace mg::server {
 
 namespace {
-// CPU priors per step at 256^2 (generator + VGG-19 backward vs. rendering).
-constexpr double kGanPrior = 0.8, kPixelPrior = 0.02;
-// Adaptive budgets end between the engine's min and max; plan for the middle.
-constexpr int kAdaptiveSteps = 400;
 constexpr double kAlpha = 0.1;  // moving-average weight of a new step
+// The first run of a configuration in a process is slow (cold caches, lazy
+// initialisation of decoders and thread pools, a growing heap: its decode
+// and write took several times the next run's on the bundled sample), so the
+// run after it replaces its profile; later runs blend in.
+constexpr int kReplacingRuns = 2;
 // A profile's stage durations move to a new run's by this weight: the
-// latest runs count most (a server's first run of a configuration is slow:
-// cold caches and a growing heap), one slow run does not erase the history.
+// latest runs count most, one slow run does not erase the history.
 constexpr double kProfileAlpha = 0.7;
+// A run's pace against its profile is trusted as far as the run has covered
+// the profile: the profile's own pace counts as if this share of it had been
+// run at it, so a short first stage moves the estimate little and a whole
+// fit moves it all the way.
+constexpr double kPacePriorShare = 0.2;
 // Decoding, validation and writing results, on top of the steps.
 constexpr double kJobOverheadS = 3.0;
 
@@ -35,7 +41,20 @@ bool SameShape(const RunProfile& a, const RunProfile& b) {
     if (!SameStage(a[i], b[i])) return false;
   return true;
 }
+
+PlanFacts ModelFacts(const Model* model) {
+  PlanFacts f;
+  f.has_generator = model && model->generator;
+  if (f.has_generator)
+    f.generator_resolution = model->generator->architecture().resolution;
+  f.has_vgg = model && model->vgg;
+  f.has_specular_files = model && model->has_specular_start();
+  return f;
+}
 }  // namespace
+
+EtaEstimator::EtaEstimator(const Model* model)
+    : model_facts_(ModelFacts(model)) {}
 
 std::string EtaEstimator::ConfigurationKey(const pb::JobOptions& in) {
   pb::JobOptions o = NormalizeJobOptions(in);
@@ -56,62 +75,59 @@ void EtaEstimator::ObserveRun(const pb::JobOptions& options,
                               const RunProfile& profile) {
   if (profile.empty()) return;
   std::lock_guard<std::mutex> lock(mu_);
-  RunProfile& known = profiles_[ConfigurationKey(options)];
-  if (!SameShape(known, profile)) {  // new, or the plan changed
-    known = profile;
+  Learned& known = profiles_[ConfigurationKey(options)];
+  if (!SameShape(known.stages, profile)) known.runs = 0;  // the plan changed
+  if (known.runs++ < kReplacingRuns) {
+    known.stages = profile;
     return;
   }
-  for (size_t i = 0; i < known.size(); ++i) {
-    known[i].seconds = (1 - kProfileAlpha) * known[i].seconds +
-                       kProfileAlpha * profile[i].seconds;
-    known[i].steps = profile[i].steps;
+  for (size_t i = 0; i < profile.size(); ++i) {
+    StageTiming& stage = known.stages[i];
+    stage.seconds = (1 - kProfileAlpha) * stage.seconds +
+                    kProfileAlpha * profile[i].seconds;
+    stage.steps = profile[i].steps;
   }
 }
 
 double EtaEstimator::StepSeconds256(pb::Method method) const {
   std::lock_guard<std::mutex> lock(mu_);
   if (method == pb::PERPIXEL) {
-    return pixel_step_256_ > 0 ? pixel_step_256_ : kPixelPrior;
+    return pixel_step_256_ > 0 ? pixel_step_256_ : kPixelUnitPriorS;
   }
-  return gan_step_256_ > 0 ? gan_step_256_ : kGanPrior;
+  return gan_step_256_ > 0 ? gan_step_256_ : kLatentUnitPriorS;
 }
 
-double EtaEstimator::PlannedSeconds(const pb::JobOptions& in) const {
-  pb::JobOptions o = NormalizeJobOptions(in);
-  ReconstructOptions r = ToReconstructOptions(o);
-  double steps = o.iterations() > 0 ? o.iterations() : kAdaptiveSteps;
-  double seconds;
-  if (o.method() == pb::PERPIXEL) {
-    seconds =
-        steps * StepSeconds256(pb::PERPIXEL) * AreaFactor(r.working_resolution);
-  } else {
-    // Adaptive and paper modes run two starts (trials first when adaptive).
-    bool two_starts = o.init() == pb::ADAPTIVE || o.init() == pb::PAPER ||
-                      o.init() == pb::PUBLIC;
-    double gan_steps =
-        steps * (o.init() == pb::PAPER ? 2 : 1) +
-        (two_starts && o.init() != pb::PAPER ? 2.0 * r.trial_iterations : 0.0);
-    seconds = gan_steps * StepSeconds256(pb::MATERIALGAN);
-  }
-  for (int res : r.refine_resolutions) {
-    seconds +=
-        r.refine_iterations * StepSeconds256(pb::PERPIXEL) * AreaFactor(res);
-  }
+double EtaEstimator::PlannedSeconds(const pb::JobOptions& in,
+                                    const CaptureShape& shape) const {
+  const pb::JobOptions o = NormalizeJobOptions(in);
+  const ReconstructOptions r = ToReconstructOptions(o);
+  PlanFacts facts = model_facts_;
+  facts.photos =
+      static_cast<int>(std::max<int64_t>(1, shape.views - r.holdout));
+  facts.photo_resolution = static_cast<int>(shape.photo_side);
+  const StatusOr<ReconstructionPlan> plan = BuildPlan(r, facts);
+  if (!plan.ok()) return kJobOverheadS;  // the job fails before any step
+  // A unit of plan work is a step of one start at the working resolution.
+  const double area = AreaFactor(plan->working_resolution);
+  double seconds =
+      EstimateSeconds(*plan, StepSeconds256(pb::MATERIALGAN) * area,
+                      StepSeconds256(pb::PERPIXEL) * area);
   if (o.time_budget_s() > 0) seconds = std::min(seconds, o.time_budget_s());
   return seconds + kJobOverheadS;
 }
 
-double EtaEstimator::EstimateJobSeconds(const pb::JobOptions& options) const {
+double EtaEstimator::EstimateJobSeconds(const pb::JobOptions& options,
+                                        const CaptureShape& shape) const {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = profiles_.find(ConfigurationKey(options));
     if (it != profiles_.end()) {
       double total = 0;
-      for (const StageTiming& s : it->second) total += s.seconds;
+      for (const StageTiming& s : it->second.stages) total += s.seconds;
       return total;
     }
   }
-  return PlannedSeconds(options);
+  return PlannedSeconds(options, shape);
 }
 
 std::optional<double> EtaEstimator::EstimateRemaining(
@@ -119,25 +135,39 @@ std::optional<double> EtaEstimator::EstimateRemaining(
   std::lock_guard<std::mutex> lock(mu_);
   auto it = profiles_.find(ConfigurationKey(options));
   if (it == profiles_.end()) return std::nullopt;
-  const RunProfile& profile = it->second;
+  const RunProfile& profile = it->second.stages;
   if (at.index >= profile.size() || !SameStage(profile[at.index], at.stage)) {
     return std::nullopt;  // this run went another way than the last one
   }
   const StageTiming& known = profile[at.index];
-  double current;
-  if (at.budget > 0 && known.steps > 0) {
-    // Steps left at the profile's rate. An adaptive stage stops before its
-    // budget: plan for where the last run of it stopped.
-    const double per_step = known.seconds / known.steps;
-    current =
-        per_step * std::max(0, std::min(at.budget, known.steps) - at.iteration);
-  } else {
-    current = std::max(0.0, known.seconds - at.stage.seconds);
+  double total = 0, before = 0, later = 0;
+  for (size_t i = 0; i < profile.size(); ++i) {
+    total += profile[i].seconds;
+    if (i < at.index) before += profile[i].seconds;
+    if (i > at.index) later += profile[i].seconds;
   }
-  double later = 0;
-  for (size_t i = at.index + 1; i < profile.size(); ++i)
-    later += profile[i].seconds;
-  return current + later;
+  // What the profile expected this run to have done by now, against what it
+  // took: the stages before, and the steps of this one done so far.
+  const bool stepped = at.budget > 0 && known.steps > 0;
+  const double per_step = stepped ? known.seconds / known.steps : 0;
+  double expected = before, taken = at.before;
+  if (stepped && at.iteration > 0) {
+    expected += per_step * std::min(at.iteration, known.steps);
+    taken += at.stage.seconds;
+  }
+  const double prior = kPacePriorShare * total;
+  const double pace =
+      expected + prior > 0 ? (taken + prior) / (expected + prior) : 1.0;
+  double current;
+  if (stepped) {
+    // Steps left. An adaptive stage stops before its budget: plan for where
+    // the last run of it stopped.
+    current = pace * per_step *
+              std::max(0, std::min(at.budget, known.steps) - at.iteration);
+  } else {
+    current = std::max(0.0, pace * known.seconds - at.stage.seconds);
+  }
+  return current + pace * later;
 }
 
 }  // namespace mg::server

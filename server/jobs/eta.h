@@ -1,9 +1,11 @@
 // Job duration estimates. Each finished run of a configuration (the job's
 // options less the seed) leaves a profile: its stages in order with their
 // durations. A job whose configuration has run before is estimated from that
-// profile, at submission and at every event of its run; other jobs from
-// planned steps times a step time learned per method and resolution (CPU
-// priors until a step has been seen).
+// profile, at submission and at every event of its run, scaled by the pace
+// the run keeps against the profile (a loaded machine runs every stage
+// slower). Other jobs are estimated from their reconstruction plan's work
+// (core/engine/optim/plan.h) at step times learned per method (the plan's
+// CPU priors until a step has been seen).
 #pragma once
 
 #include <map>
@@ -12,7 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "core/engine/optim/plan.h"
 #include "materialgan/v1/materialgan.pb.h"
+#include "server/jobs/admission.h"
 
 namespace mg::server {
 
@@ -29,21 +33,29 @@ struct StageTiming {
 using RunProfile = std::vector<StageTiming>;
 
 // Where a run is now: stage number `index` of its timeline, `elapsed`
-// seconds into it, at `iteration` of `budget` steps.
+// seconds into it, at `iteration` of `budget` steps, after `before` seconds
+// in the stages before it.
 struct RunPosition {
   size_t index = 0;
   StageTiming stage;  // seconds: elapsed in the stage so far
   int iteration = 0, budget = 0;
+  double before = 0;
 };
 
 class EtaEstimator {
  public:
+  // `model`: the server's (null: none), for the plans of unseen jobs.
+  explicit EtaEstimator(const Model* model = nullptr);
+
   // A step of `method` at `resolution` took `seconds`.
   void ObserveStep(pb::Method method, int resolution, double seconds);
   // A run of `options` completed with these stages, in order.
   void ObserveRun(const pb::JobOptions& options, const RunProfile& profile);
 
-  double EstimateJobSeconds(const pb::JobOptions& options) const;
+  // The whole run of `options` on a capture of `shape` (its photo size sets
+  // the default refinement of an unseen configuration; 0: unknown, none).
+  double EstimateJobSeconds(const pb::JobOptions& options,
+                            const CaptureShape& shape = {}) const;
   // Seconds left of a run of `options` at `position`, when a profile of the
   // configuration covers that stage.
   std::optional<double> EstimateRemaining(const pb::JobOptions& options,
@@ -54,12 +66,18 @@ class EtaEstimator {
 
  private:
   double StepSeconds256(pb::Method method) const;  // per step at 256^2
-  double PlannedSeconds(const pb::JobOptions& options) const;
+  double PlannedSeconds(const pb::JobOptions& options,
+                        const CaptureShape& shape) const;
 
+  PlanFacts model_facts_;  // what the server's model offers a plan
   mutable std::mutex mu_;
   // Exponential moving averages normalised to a 256^2 step; < 0 = no data.
   double gan_step_256_ = -1, pixel_step_256_ = -1;
-  std::map<std::string, RunProfile> profiles_;  // by ConfigurationKey
+  struct Learned {
+    RunProfile stages;
+    int runs = 0;  // runs of this shape seen
+  };
+  std::map<std::string, Learned> profiles_;  // by ConfigurationKey
 };
 
 }  // namespace mg::server

@@ -36,11 +36,25 @@ JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,
       eta_(eta),
       live_(live),
       stage_entered_(Clock::now()) {
-  timeline_.push_back({"start", "", 0, 0, 0});
+  timeline_.emplace_back();  // the time before the first event
 }
 
 double JobProgress::Seconds(Clock::time_point from, Clock::time_point to) {
   return std::chrono::duration<double>(to - from).count();
+}
+
+void JobProgress::CloseStage(const std::string& next, Clock::time_point now) {
+  timeline_.back().seconds = Seconds(stage_entered_, now);
+  stage_entered_ = now;
+  const std::string& name = timeline_.back().stage;
+  if (name == next) return;
+  if (!name.empty()) {
+    double seconds = 0;
+    for (size_t i = named_from_; i < timeline_.size(); ++i)
+      seconds += timeline_[i].seconds;
+    metrics_->stage_duration(name).Observe(seconds);
+  }
+  named_from_ = timeline_.size();  // where the next name begins
 }
 
 void JobProgress::TrackStage(const ProgressEvent& e, Clock::time_point now) {
@@ -54,21 +68,13 @@ void JobProgress::TrackStage(const ProgressEvent& e, Clock::time_point now) {
     current.steps = std::max(current.steps, e.iteration);
     return;
   }
-  current.seconds = Seconds(stage_entered_, now);
-  stage_entered_ = now;
+  CloseStage(e.stage, now);
   timeline_.push_back({e.stage, e.start, e.resolution, e.iteration, 0});
 }
 
 void JobProgress::OnProgress(const ProgressEvent& e) {
   const Clock::time_point now = Clock::now();
   TrackStage(e, now);
-  if (e.stage != stage_) {
-    if (!stage_.empty()) {
-      metrics_->stage_duration(stage_).Observe(Seconds(stage_start_, now));
-    }
-    stage_ = e.stage;
-    stage_start_ = now;
-  }
   if (e.kind == ProgressKind::kStep) {
     metrics_->optimizer_iterations().Increment();
     if (e.step_seconds > 0) {
@@ -89,6 +95,8 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
   at.stage.seconds = Seconds(stage_entered_, now);
   at.iteration = e.iteration;
   at.budget = e.budget;
+  for (size_t i = 0; i + 1 < timeline_.size(); ++i)
+    at.before += timeline_[i].seconds;
   const std::optional<double> learned = eta_->EstimateRemaining(options_, at);
   const double eta = learned ? *learned : e.eta_seconds;
   if (eta > 0 || learned) live_->set_eta_seconds(eta);
@@ -118,13 +126,8 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
 }
 
 void JobProgress::Finish(bool completed) {
-  const Clock::time_point now = Clock::now();
-  if (!stage_.empty()) {
-    metrics_->stage_duration(stage_).Observe(Seconds(stage_start_, now));
-    stage_.clear();
-  }
+  CloseStage("", Clock::now());
   metrics_->ClearJobLoss(job_id_);
-  timeline_.back().seconds = Seconds(stage_entered_, now);
   if (completed) eta_->ObserveRun(options_, timeline_);
 }
 

@@ -39,13 +39,17 @@ class JobProgress : public ProgressSink {
   // Closes the current stage's timing and clears the loss gauges; a
   // `completed` run teaches the ETA its stage profile.
   void Finish(bool completed);
-  // The stage of the latest event ("register", "optimise", ...).
-  const std::string& stage() const { return stage_; }
+  // The stage of the latest event ("register", "optimise", ...; empty
+  // before the first).
+  const std::string& stage() const { return timeline_.back().stage; }
 
  private:
   using Clock = std::chrono::steady_clock;
   // Ends the current stage in the timeline when `e` starts another one.
   void TrackStage(const ProgressEvent& e, Clock::time_point now);
+  // Closes the current stage at `now`; when the next one has another name
+  // (`next`), the stage-duration metric gets the time under this name.
+  void CloseStage(const std::string& next, Clock::time_point now);
   static double Seconds(Clock::time_point from, Clock::time_point to);
 
   std::string job_id_;
@@ -55,13 +59,13 @@ class JobProgress : public ProgressSink {
   ServiceMetrics* metrics_;
   EtaEstimator* eta_;
   LiveProgress* live_;
-  std::string stage_;  // by name, for the stage-duration metric
-  Clock::time_point stage_start_;
   // The run's stages so far; the last is the current one, entered at
-  // `stage_entered_`. The first, "start", covers the time before the first
-  // event.
+  // `stage_entered_`. The first, unnamed, covers the time before the first
+  // event. The metric times a name across its consecutive stages (refine
+  // at every resolution is one "refine"), from timeline_[named_from_].
   RunProfile timeline_;
   Clock::time_point stage_entered_;
+  size_t named_from_ = 0;
 };
 
 }  // namespace mg::server
