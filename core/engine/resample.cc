@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -11,11 +12,11 @@ namespace {
 
 constexpr int kLanczosTaps = 8;
 
-// OpenCV's reflect-101 border: -1 -> 1, n -> n - 2.
-int64_t Reflect101(int64_t i, int64_t n) {
-  if (n == 1) return 0;
-  while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;
-  return i;
+// cv::resize clamps taps outside the image to the edge pixel (unlike its
+// filters' reflect-101 default); tests/render/resample_test.cc checks this
+// against cv::resize itself.
+int64_t ClampToEdge(int64_t i, int64_t n) {
+  return std::min<int64_t>(std::max<int64_t>(i, 0), n - 1);
 }
 
 // [dst, src] matrix of normalised Lanczos-4 weights along one axis, with
@@ -39,7 +40,7 @@ torch::Tensor Lanczos4Matrix(int64_t src, int64_t dst) {
       sum += w[k];
     }
     for (int k = 0; k < kLanczosTaps; ++k)
-      m[x * src + Reflect101(sx - 3 + k, src)] += w[k] / sum;
+      m[x * src + ClampToEdge(sx - 3 + k, src)] += w[k] / sum;
   }
   return torch::from_blob(m.data(), {dst, src}, torch::kFloat64).clone();
 }

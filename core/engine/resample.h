@@ -12,9 +12,10 @@ enum class ResampleFilter {
   // ringing. Enlarging: bicubic, clamped to [0,1].
   kArea,
   // The public code's OpenCV Lanczos-4 (8 taps at the source's pitch in
-  // both directions, reflect-101 borders) on 8-bit values, rounded back to
-  // 8 bits. Not antialiased when shrinking, as the public code. The same
-  // size is returned unchanged (the photos were 8-bit when loaded).
+  // both directions, edge pixels repeated past the border) on 8-bit values,
+  // rounded back to 8 bits. Not antialiased when shrinking, as the public
+  // code. The same size is returned unchanged (the photos were 8-bit when
+  // loaded).
   kLanczos4Uint8,
 };
 

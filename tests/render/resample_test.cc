@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include <algorithm>
-#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace mg {
 namespace {
@@ -33,48 +35,50 @@ TEST(Resample, Lanczos4ShrinksWithoutAntialiasingAsThePublicCode) {
   EXPECT_LT(comb.max().item<double>(), 0.05);
 }
 
-// Lanczos-4 weight of a tap at distance d.
-double L4(double d) {
-  if (std::abs(d) < 1e-12) return 1;
-  const double p = M_PI * d;
-  return 4 * std::sin(p) * std::sin(p / 4) / (p * p);
+// [1,2,n,n] in [0,1]: a one-pixel checker (the worst case for the border
+// rule) and a diagonal ramp, on 8-bit levels.
+torch::Tensor CheckerAndRamp(int64_t n) {
+  auto i = torch::arange(n).view({n, 1}), j = torch::arange(n).view({1, n});
+  auto checker = ((i + j) % 2).to(torch::kFloat32) * 0.6 + 0.2;
+  auto ramp = (i + 2 * j).to(torch::kFloat32) / (3 * (n - 1));
+  return (torch::stack({checker, ramp}).unsqueeze(0) * 255).round() / 255;
 }
 
-int Reflect101(int i, int n) {
-  if (i < 0) return -i;
-  if (i >= n) return 2 * (n - 1) - i;
-  return i;
-}
-
-TEST(Resample, Lanczos4MatchesTheFormulaOnEightBitValues) {
-  // A non-constant 8-bit image, enlarged 6 -> 9 (a fractional pitch).
-  const int n = 6, m = 9;
-  auto img = (torch::randint(0, 256, {1, 1, n, n}) / 255.0).to(torch::kFloat32);
-  auto out = ResampleImages(img, m, ResampleFilter::kLanczos4Uint8);
-  auto src = (img.to(torch::kFloat64) * 255).round();
-  double worst = 0;
-  for (int y = 0; y < m; ++y) {
-    for (int x = 0; x < m; ++x) {
-      const double fy = (y + 0.5) * n / m - 0.5, fx = (x + 0.5) * n / m - 0.5;
-      const int sy = static_cast<int>(std::floor(fy)),
-                sx = static_cast<int>(std::floor(fx));
-      double acc = 0, wsum = 0;
-      for (int i = -3; i <= 4; ++i) {
-        for (int j = -3; j <= 4; ++j) {
-          const double w = L4(fy - (sy + i)) * L4(fx - (sx + j));
-          acc += w * src[0][0][Reflect101(sy + i, n)][Reflect101(sx + j, n)]
-                         .item<double>();
-          wsum += w;
-        }
-      }
-      const double expected = std::clamp(std::round(acc / wsum), 0.0, 255.0);
-      worst = std::max(
-          worst, std::abs(out[0][0][y][x].item<double>() * 255 - expected));
-    }
+// cv::resize with INTER_LANCZOS4 on each channel's 8-bit levels: the
+// public code's own call, an implementation independent of ours.
+torch::Tensor OpenCvLanczos(const torch::Tensor& images, int64_t res) {
+  auto out = torch::empty({images.size(0), images.size(1), res, res});
+  for (int64_t c = 0; c < images.size(1); ++c) {
+    auto levels = (images[0][c] * 255).round().to(torch::kUInt8).contiguous();
+    cv::Mat src(int(levels.size(0)), int(levels.size(1)), CV_8UC1,
+                levels.data_ptr<uint8_t>());
+    cv::Mat dst;
+    cv::resize(src, dst, cv::Size(int(res), int(res)), 0, 0,
+               cv::INTER_LANCZOS4);
+    out[0][c].copy_(torch::from_blob(dst.data, {res, res}, torch::kUInt8)
+                        .to(torch::kFloat32) /
+                    255);
   }
-  EXPECT_LE(worst, 1.0 + 1e-4);  // within one 8-bit level (rounding ties)
-  EXPECT_FALSE(torch::allclose(
-      out, ResampleImages(img, m, ResampleFilter::kArea), 1e-3, 1e-3));
+  return out;
+}
+
+TEST(Resample, Lanczos4MatchesOpenCvUpAndDown) {
+  for (auto [from, to] : std::vector<std::pair<int64_t, int64_t>>{
+           {8, 20}, {20, 8}, {16, 32}, {12, 18}, {6, 9}, {32, 16}}) {
+    SCOPED_TRACE(std::to_string(from) + " -> " + std::to_string(to));
+    const auto images = CheckerAndRamp(from);
+    const auto ours =
+        ResampleImages(images, to, ResampleFilter::kLanczos4Uint8);
+    const auto theirs = OpenCvLanczos(images, to);
+    ASSERT_EQ(ours.sizes(), theirs.sizes());
+    // OpenCV sums in fixed point: one level apart at most. A reflect-101
+    // border (OpenCV's filter default, not resize's) is 10-100 levels off.
+    EXPECT_LE((ours - theirs).abs().max().item<double>(), 1.0 / 255 + 1e-6);
+    // The area/bicubic filter is far from it on this input, so the
+    // comparison tells Lanczos from them.
+    const auto other = ResampleImages(images, to, ResampleFilter::kArea);
+    EXPECT_GT((other - theirs).abs().max().item<double>(), 4.0 / 255);
+  }
 }
 
 TEST(Resample, TheSameSizeIsReturnedUnchanged) {
