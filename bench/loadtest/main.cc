@@ -1,6 +1,8 @@
 // mgloadtest: N clients each submit a capture, watch the job to its end and
 // repeat, for a bounded time against one mgserver. Reports throughput,
 // latency percentiles (accept and end to end) and errors by status code.
+// --ids-file lists every accepted job, so that a soak that kills the server
+// meanwhile (scripts/soak) can check each one afterwards.
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
@@ -26,12 +28,12 @@ namespace pb = ::materialgan::v1;
 using Clock = std::chrono::steady_clock;
 
 struct Config {
-  std::string server = "127.0.0.1:50051", token, capture;
+  std::string server = "127.0.0.1:50051", token, capture, ids_file;
   int clients = 4;
   double duration_s = 30;
   std::string method = "perpixel";
   int iterations = 20, resolution = 0;
-  bool allow_cache = false, json = false;
+  bool allow_cache = false, json = false, no_refine = false;
 };
 
 struct Stats {
@@ -39,6 +41,7 @@ struct Stats {
   std::vector<double> accept_s, total_s;
   std::map<std::string, int> errors;  // status code or final state
   int succeeded = 0;
+  std::ofstream ids;  // accepted job ids, one a line, when asked
 };
 
 double Percentile(std::vector<double> v, double p) {
@@ -76,6 +79,7 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
       c.method == "perpixel" ? pb::PERPIXEL : pb::MATERIALGAN);
   header.mutable_options()->set_iterations(c.iterations);
   header.mutable_options()->set_working_resolution(c.resolution);
+  if (c.no_refine) header.mutable_options()->add_refine_resolutions(0);
   if (!c.allow_cache) header.mutable_options()->set_seed(seed);
   pb::Job job;
   grpc::Status s;
@@ -85,9 +89,17 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
   }
   double accept = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!s.ok()) {
-    std::lock_guard<std::mutex> lock(stats->mu);
-    ++stats->errors["submit code " + std::to_string(s.error_code())];
+    {
+      std::lock_guard<std::mutex> lock(stats->mu);
+      ++stats->errors["submit code " + std::to_string(s.error_code())];
+    }
+    // A server that is down answers at once: no busy loop until it is back.
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
     return;
+  }
+  if (stats->ids.is_open()) {
+    std::lock_guard<std::mutex> lock(stats->mu);
+    stats->ids << job.id() << std::endl;  // flushed: the run may be killed
   }
   auto ctx = Context(c);
   pb::WatchJobRequest wreq;
@@ -133,13 +145,29 @@ int main(int argc, char** argv) {
   app.add_flag("--allow-cache", c.allow_cache,
                "identical submissions (cache hits) instead of distinct seeds");
   app.add_flag("--json", c.json, "one JSON report line");
+  app.add_flag("--no-refine", c.no_refine,
+               "fit at the working resolution only (refine_resolutions [0])");
+  app.add_option("--ids-file", c.ids_file,
+                 "append every accepted job id to this file");
   CLI11_PARSE(app, argc, argv);
 
   const auto files = ReadCapture(c.capture);
   Stats stats;
+  if (!c.ids_file.empty()) {
+    stats.ids.open(c.ids_file, std::ios::app);
+    if (!stats.ids) {
+      std::cerr << "mgloadtest: cannot write " << c.ids_file << "\n";
+      return 2;
+    }
+  }
   std::atomic<uint64_t> seed{1};
-  auto channel =
-      grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
+  // Reconnects within a second of a restarted server (scripts/soak kills
+  // it), instead of gRPC's default back-off of up to two minutes.
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
+  auto channel = grpc::CreateCustomChannel(
+      c.server, grpc::InsecureChannelCredentials(), args);
   Clock::time_point start = Clock::now();
   Clock::time_point stop =
       start +
