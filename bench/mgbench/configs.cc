@@ -46,6 +46,7 @@ void ScaleIterations(ReconstructOptions& o, double scale) {
   o.min_iterations = Scaled(o.min_iterations, scale);
   o.max_iterations = Scaled(o.max_iterations, scale);
   o.window = Scaled(o.window, scale);
+  if (o.warmup_steps > 0) o.warmup_steps = Scaled(o.warmup_steps, scale);
   o.trial_iterations = Scaled(o.trial_iterations, scale);
   o.refine_iterations = Scaled(o.refine_iterations, scale);
 }
@@ -93,7 +94,8 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     return InvalidArgumentError(
         "config modifier '" + modifier +
         "': expected optimizer=adam|public, "
-        "schedule=alternate|joint|sequential, phase-steps=N, lr=X, trials=N, "
+        "schedule=alternate|joint|sequential, decay=constant|cosine, "
+        "phase-steps=N, lr=X, lr-final=X, warmup=N, noise-lr=X, trials=N, "
         "min=N, max=N, window=N, tol=X or vgg-views=N");
   };
   if (key == "schedule") {
@@ -108,6 +110,11 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     }
     return OkStatus();
   }
+  if (key == "decay") {
+    if (value != "constant" && value != "cosine") return bad();
+    o.lr_decay = value == "cosine" ? LrDecay::kCosine : LrDecay::kConstant;
+    return OkStatus();
+  }
   if (key == "optimizer") {
     if (value != "adam" && value != "public") return bad();
     o.optimizer = value == "adam" ? OptimizerMode::kAdam
@@ -120,6 +127,12 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
   const int n = static_cast<int>(std::lround(x));
   if (key == "lr") {
     o.lr = x;
+  } else if (key == "lr-final") {
+    o.lr_final = x;
+  } else if (key == "warmup") {
+    o.warmup_steps = n;
+  } else if (key == "noise-lr") {
+    o.noise_lr_scale = x;
   } else if (key == "trials") {
     o.trial_iterations = n;
   } else if (key == "min") {

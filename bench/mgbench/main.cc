@@ -18,7 +18,8 @@ namespace {
 constexpr char kUsage[] = R"(mgbench --out DIR [mode...] [options]
 Modes (any combination; --quick when none is given):
   --quick        error-vs-time matrix: 64^2 scenes and random generator,
-                 every iteration count x0.1 -> DIR/bench.json (+ plots)
+                 every iteration count x0.1 -> DIR/bench.json (+ plots;
+                 --full-size: 256^2 scenes, public-size random generator)
   --full         the matrix at 256^2 with the public budgets
   --throughput   per-stage time and GFLOP/s, photos and resolution sweeps
                  -> DIR/throughput.json (--full-size: 256^2 public generator,
@@ -41,8 +42,8 @@ Options:
                      paper-persistent,adaptive,adaptive-novgg,perpixel;
                      NAME+key=value+... changes options of NAME (e.g.
                      adaptive+lr=0.05+schedule=joint; keys: optimizer,
-                     schedule, phase-steps, lr, trials, min, max, window,
-                     tol, vgg-views)
+                     schedule, decay, phase-steps, lr, lr-final, warmup,
+                     noise-lr, trials, min, max, window, tol, vgg-views)
   --snapshot-every N steps between error points
   --device D         throughput device (cpu, cuda)
   --budget-s S       throughput: skip jobs that would not fit
@@ -110,6 +111,10 @@ int main(int argc, char** argv) {
                         f.Has("skips");
   if (f.Has("quick") || f.Has("full") || !any_mode) {
     MatrixSettings m = f.Has("full") ? FullMatrix() : QuickMatrix();
+    if (f.Has("full-size")) {
+      m.generator = PublicSizeSpec();
+      m.scene_resolution = m.generator.resolution;
+    }
     if (!f.Has("full")) m.generator.vgg = f.Has("vgg");
     if (*scale > 0) m.scale = *scale;
     if (*res > 0) m.scene_resolution = m.generator.resolution = *res;

@@ -105,6 +105,18 @@ TEST(AdamGroup, ClipBoundsEachBatchRowSeparately) {
   EXPECT_GT((unclipped - expected).abs().max().item<double>(), 1e-3);
 }
 
+TEST(AdamGroup, ScheduleFactorScalesTheStepAndLeavesTheBaseRate) {
+  auto p = torch::zeros({1, 3}, torch::kFloat64).set_requires_grad(true);
+  AdamGroup a({p}, 0.1, OptimizerMode::kAdam);
+  const auto g = torch::tensor({{1.0, -3.0, 0.2}}, torch::kFloat64);
+  p.mutable_grad() = g.clone();
+  a.Step(0, 0.25);
+  auto expected =
+      ReferenceAdam(torch::zeros({1, 3}, torch::kFloat64), {g}, 0.025);
+  EXPECT_TRUE(torch::allclose(p.detach(), expected, 0, 1e-14)) << p;
+  EXPECT_DOUBLE_EQ(a.lr(), 0.1);  // what checkpoints keep
+}
+
 TEST(AdamGroup, StateRoundTrips) {
   auto p = torch::zeros({1, 3}, torch::kFloat64).set_requires_grad(true);
   AdamGroup a({p}, 0.01, OptimizerMode::kAdam);

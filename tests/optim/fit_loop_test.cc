@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 
 namespace mg {
@@ -46,6 +47,22 @@ TEST(PhaseSchedule, AlternatesKStepsStartingWithWPlus) {
   EXPECT_EQ(PhaseAt(PhaseSchedule::kSequential, 10, 499, 1000), Phase::kWPlus);
   EXPECT_EQ(PhaseAt(PhaseSchedule::kSequential, 10, 500, 1000), Phase::kNoise);
   EXPECT_EQ(PhaseAt(PhaseSchedule::kJoint, 10, 15, 1000), Phase::kJoint);
+}
+
+TEST(LrFactor, WarmsUpLinearlyAndDecaysByACosineToTheFinalFraction) {
+  FitSettings s = Settings(101);
+  EXPECT_DOUBLE_EQ(LrFactor(s, 0), 1);  // constant by default
+  EXPECT_DOUBLE_EQ(LrFactor(s, 100), 1);
+  s.lr_decay = LrDecay::kCosine;
+  s.lr_final = 0.1;
+  EXPECT_DOUBLE_EQ(LrFactor(s, 0), 1);
+  EXPECT_NEAR(LrFactor(s, 50), 0.55, 1e-12);  // halfway: the mean
+  EXPECT_NEAR(LrFactor(s, 100), 0.1, 1e-12);
+  EXPECT_NEAR(LrFactor(s, 500), 0.1, 1e-12);  // past the plan: the floor
+  s.warmup_steps = 4;
+  EXPECT_NEAR(LrFactor(s, 0), 0.25, 1e-12);
+  EXPECT_NEAR(LrFactor(s, 3),
+              1.0 * (0.1 + 0.9 * 0.5 * (1 + std::cos(M_PI * 0.03))), 1e-12);
 }
 
 TEST(FitLoop, ConvergesOnABowl) {

@@ -15,7 +15,7 @@ AdamGroup::AdamGroup(std::vector<torch::Tensor> params, double lr,
   }
 }
 
-void AdamGroup::Step(double clip) {
+void AdamGroup::Step(double clip, double lr_scale) {
   torch::NoGradGuard no_grad;
   std::vector<torch::Tensor> grads;
   for (const auto& p : params_) {
@@ -35,10 +35,11 @@ void AdamGroup::Step(double clip) {
     }
   }
   ++t_;
+  const double lr = lr_ * lr_scale;
   for (size_t i = 0; i < params_.size(); ++i) {
     auto& g = grads[i];
     if (mode_ == OptimizerMode::kPublicFreshAdam) {
-      params_[i].sub_(lr_ * g / (g.abs() + kEps));
+      params_[i].sub_(lr * g / (g.abs() + kEps));
       continue;
     }
     m_[i].mul_(kBeta1).add_(g, 1 - kBeta1);
@@ -46,7 +47,7 @@ void AdamGroup::Step(double clip) {
     const double bc1 = 1 - std::pow(kBeta1, static_cast<double>(t_));
     const double bc2 = 1 - std::pow(kBeta2, static_cast<double>(t_));
     auto denom = (v_[i] / bc2).sqrt().add_(kEps);
-    params_[i].sub_(lr_ / bc1 * m_[i] / denom);
+    params_[i].sub_(lr / bc1 * m_[i] / denom);
   }
 }
 

@@ -15,9 +15,11 @@ class AdamGroup {
  public:
   AdamGroup(std::vector<torch::Tensor> params, double lr, OptimizerMode mode);
 
-  // Applies one step from the params' .grad(); `clip` > 0 rescales each batch
-  // row's gradient so its norm over the group is at most `clip`.
-  void Step(double clip = 0);
+  // Applies one step from the params' .grad() at lr() x `lr_scale` (a
+  // schedule's factor, so lr() stays the base rate checkpoints keep); `clip`
+  // > 0 rescales each batch row's gradient so its norm over the group is at
+  // most `clip`.
+  void Step(double clip = 0, double lr_scale = 1);
   // Adam state, for non-finite recovery and checkpoints.
   std::vector<torch::Tensor> State() const;
   void SetState(const std::vector<torch::Tensor>& state);

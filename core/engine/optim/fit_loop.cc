@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -15,6 +16,7 @@ namespace mg {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr char kNoiseGroup[] = "noise";  // latent_problem.cc's group name
 
 std::vector<std::string> SplitStarts(const std::string& starts, int64_t n) {
   std::vector<std::string> out;
@@ -51,7 +53,7 @@ struct GoodState {
 // Evaluates, back-propagates and, when loss and active gradients are
 // finite, steps the active groups (the state before the step kept in
 // `good`). Returns false, stepping nothing, on a non-finite loss/gradient.
-bool GuardedStep(FitProblem& problem, Phase phase, const FitSettings& s,
+bool GuardedStep(FitProblem& problem, Phase phase, int i, const FitSettings& s,
                  std::vector<AdamGroup>& adams, GoodState& good,
                  FitContext& ctx, LossTerms& terms) {
   for (auto& g : problem.groups)
@@ -72,8 +74,12 @@ bool GuardedStep(FitProblem& problem, Phase phase, const FitSettings& s,
       for (const auto& t : g.tensors)
         if (!AllFinite(t.grad())) return false;
   good.Save(problem, adams);
-  for (size_t k = 0; k < adams.size(); ++k)
-    if (Active(problem.groups[k], phase)) adams[k].Step(s.grad_clip);
+  const double factor = LrFactor(s, i);
+  for (size_t k = 0; k < adams.size(); ++k) {
+    if (!Active(problem.groups[k], phase)) continue;
+    const bool noise = problem.groups[k].name == kNoiseGroup;
+    adams[k].Step(s.grad_clip, noise ? factor * s.noise_lr_scale : factor);
+  }
   return true;
 }
 
@@ -104,6 +110,16 @@ Phase PhaseAt(PhaseSchedule schedule, int phase_steps, int i, int total) {
                                                    : Phase::kNoise;
   }
   return Phase::kJoint;
+}
+
+double LrFactor(const FitSettings& s, int i) {
+  double f = 1;
+  if (i < s.warmup_steps) f = double(i + 1) / s.warmup_steps;
+  if (s.lr_decay == LrDecay::kCosine && s.iterations > 1) {
+    const double t = std::min(1.0, double(i) / (s.iterations - 1));
+    f *= s.lr_final + (1 - s.lr_final) * 0.5 * (1 + std::cos(M_PI * t));
+  }
+  return f;
 }
 
 double FitContext::Elapsed() const {
@@ -151,7 +167,7 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
                 : problem.single_phase;
     const auto t0 = Clock::now();
     LossTerms terms;
-    if (!GuardedStep(problem, phase, settings, adams, good, ctx, terms)) {
+    if (!GuardedStep(problem, phase, i, settings, adams, good, ctx, terms)) {
       // Roll back to the state before the step that led here, halve lr.
       ++ctx.nonfinite_events;
       if (++retries > settings.max_nonfinite_retries) {

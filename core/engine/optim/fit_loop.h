@@ -61,6 +61,10 @@ struct FitSettings {
   int window = 50;
   double deadline_s = 0;  // absolute job clock seconds; 0 = none
   double lr = 0.02;
+  LrDecay lr_decay = LrDecay::kConstant;
+  double lr_final = 1;        // cosine: lr's fraction at the last step
+  int warmup_steps = 0;       // linear ramp up to lr over these steps
+  double noise_lr_scale = 1;  // the noise group's rate relative to lr
   OptimizerMode optimizer = OptimizerMode::kAdam;
   PhaseSchedule schedule = PhaseSchedule::kAlternate;
   int phase_steps = 10;
@@ -69,6 +73,10 @@ struct FitSettings {
   std::string checkpoint_path;  // empty = none
   int checkpoint_every = 50;
 };
+
+// The factor on the rate at iteration `i` (0-based) of the settings' planned
+// steps: warm-up ramp times decay.
+double LrFactor(const FitSettings& settings, int i);
 
 // Job-wide state the loop reports into.
 struct FitContext {

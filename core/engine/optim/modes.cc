@@ -50,4 +50,8 @@ const char* ScheduleName(PhaseSchedule schedule) {
   return "alternate";
 }
 
+const char* LrDecayName(LrDecay decay) {
+  return decay == LrDecay::kCosine ? "cosine" : "constant";
+}
+
 }  // namespace mg

@@ -25,6 +25,9 @@ enum class InitMode {
 };
 enum class OptimizerMode { kAdam, kPublicFreshAdam };
 enum class PhaseSchedule { kAlternate, kSequential, kJoint };
+// Step size over a fit's planned steps: constant, or a half cosine from the
+// rate down to a fraction of it at the last planned step.
+enum class LrDecay { kConstant, kCosine };
 
 struct InitModeInfo {
   InitMode mode;
@@ -39,6 +42,7 @@ std::optional<InitMode> ParseInitMode(const std::string& name);
 const char* MethodName(Method method);          // "materialgan", "perpixel"
 const char* OptimizerName(OptimizerMode mode);  // "adam", "public"
 const char* ScheduleName(PhaseSchedule schedule);
+const char* LrDecayName(LrDecay decay);  // "constant", "cosine"
 
 // Stage names of progress events, the history and the summary. The server
 // adds its own (decode, register, write) around the engine's.

@@ -90,8 +90,15 @@ PlanStage LatentStage(const ReconstructOptions& o, const PlanFacts& f,
   s.loss.vgg_weight = s.loss.vgg ? o.vgg_weight : 0;
   s.loss.vgg_views = o.public_mode ? 0 : o.vgg_views;
   s.loss.black_leak = o.public_mode ? 0 : kBlackLeak;
-  s.stop =
-      kind == StageKind::kTrial ? FixedSteps(o.trial_iterations) : MainStop(o);
+  if (kind == StageKind::kTrial) {
+    s.stop = FixedSteps(o.trial_iterations);
+  } else {
+    s.stop = MainStop(o);
+    s.lr_decay = o.lr_decay;
+    s.lr_final = o.lr_final;
+    s.warmup_steps = o.warmup_steps;
+    s.noise_lr_scale = o.noise_lr_scale;
+  }
   return s;
 }
 
@@ -174,6 +181,23 @@ std::string StopText(const StopRule& s) {
   else
     std::snprintf(buf, sizeof(buf), "%d steps", s.max_steps);
   return buf;
+}
+
+// "lr 0.1", or with a decay "lr 0.2 cosine to 0.01"; latent stages add
+// their phase schedule.
+std::string RateText(const PlanStage& s) {
+  char buf[96];
+  if (s.lr_decay == LrDecay::kCosine)
+    std::snprintf(buf, sizeof(buf), "lr %g cosine to %g", s.lr,
+                  s.lr * s.lr_final);
+  else
+    std::snprintf(buf, sizeof(buf), "lr %g", s.lr);
+  std::string out = buf;
+  if (s.warmup_steps > 0)
+    out += " (warm-up " + std::to_string(s.warmup_steps) + ")";
+  if (s.variables == WorkKind::kLatent)
+    out += std::string(" ") + ScheduleName(s.schedule);
+  return out;
 }
 
 std::string LossText(const StageLoss& l) {
@@ -314,9 +338,15 @@ std::string ReconstructionPlan::ToJson() const {
         .Add("resolution", s.resolution)
         .Add("optimizer", OptimizerName(s.optimizer))
         .Add("lr", s.lr)
+        .Add("lr_decay", LrDecayName(s.lr_decay))
+        .Add("lr_final", s.lr * s.lr_final)
+        .Add("warmup_steps", s.warmup_steps)
         .Raw("loss", loss.str())
         .Raw("stop", stop.str())
         .Add("work", s.Work(working_resolution));
+    if (s.variables == WorkKind::kLatent)
+      st.Add("schedule", ScheduleName(s.schedule))
+          .Add("noise_lr_scale", s.noise_lr_scale);
     if (s.kind == StageKind::kTrial) st.Add("winner", WinnerName(s.winner));
     stages_json += (stages_json.size() > 1 ? "," : "") + st.str();
   }
@@ -348,16 +378,16 @@ std::string ReconstructionPlan::ToText() const {
   out += buf;
   for (size_t i = 0; i < stages.size(); ++i) {
     const auto& s = stages[i];
-    std::snprintf(
-        buf, sizeof(buf),
-        "%zu. %-8s %-6s starts %-13s %4d^2 %-6s lr %-6g %s, %s%s%s; work "
-        "%.0f\n",
-        i + 1, s.name.c_str(),
-        s.variables == WorkKind::kLatent ? "latent" : "pixels",
-        Join(s.starts, "+").c_str(), s.resolution, OptimizerName(s.optimizer),
-        s.lr, LossText(s.loss).c_str(), StopText(s.stop).c_str(),
-        s.kind == StageKind::kTrial ? "; winner: " : "", WinnerName(s.winner),
-        s.Work(working_resolution));
+    std::snprintf(buf, sizeof(buf),
+                  "%zu. %-8s %-6s starts %-13s %4d^2 %-6s %s, %s, %s%s%s; work "
+                  "%.0f\n",
+                  i + 1, s.name.c_str(),
+                  s.variables == WorkKind::kLatent ? "latent" : "pixels",
+                  Join(s.starts, "+").c_str(), s.resolution,
+                  OptimizerName(s.optimizer), RateText(s).c_str(),
+                  LossText(s.loss).c_str(), StopText(s.stop).c_str(),
+                  s.kind == StageKind::kTrial ? "; winner: " : "",
+                  WinnerName(s.winner), s.Work(working_resolution));
     out += buf;
   }
   for (const auto& n : notes) out += "note: " + n + "\n";

@@ -66,6 +66,10 @@ struct PlanStage {
   int resolution = 0;
   OptimizerMode optimizer = OptimizerMode::kAdam;
   double lr = 0;
+  LrDecay lr_decay = LrDecay::kConstant;
+  double lr_final = 1;  // cosine: fraction of lr at the last planned step
+  int warmup_steps = 0;
+  double noise_lr_scale = 1;
   PhaseSchedule schedule = PhaseSchedule::kAlternate;  // latent only
   PixelParam pixel_param = PixelParam::kDirect;        // pixels only
   bool quantise_8bit = false;  // public 8-bit hand-off of the maps

@@ -42,6 +42,10 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
   s.rel_tolerance = st.stop.rel_tolerance;
   s.window = st.stop.window;
   s.lr = st.lr;
+  s.lr_decay = st.lr_decay;
+  s.lr_final = st.lr_final;
+  s.warmup_steps = st.warmup_steps;
+  s.noise_lr_scale = st.noise_lr_scale;
   s.optimizer = st.optimizer;
   s.schedule = st.schedule;
   s.phase_steps = o.phase_steps;
@@ -494,6 +498,10 @@ std::string ReconstructOptions::ToJson() const {
       .Add("expected_iterations", expected_iterations)
       .Add("time_budget_s", time_budget_s)
       .Add("lr", lr)
+      .Add("lr_decay", LrDecayName(lr_decay))
+      .Add("lr_final", lr_final)
+      .Add("warmup_steps", warmup_steps)
+      .Add("noise_lr_scale", noise_lr_scale)
       .Add("vgg_weight", vgg_weight)
       .Add("vgg_layer_weights_w", vgg_layer_weights_w)
       .Add("vgg_layer_weights_n", vgg_layer_weights_n)

@@ -35,7 +35,14 @@ struct ReconstructOptions {
   int expected_iterations = kAdaptiveDefaults.expected_iterations;
   double time_budget_s = 0;  // 0 = none
   double lr = kAdaptiveDefaults.lr;
-  double vgg_weight = 0.1;  // lambda; VGG term dropped without weights
+  // The main latent fit's rate over its planned (max) steps, measured as
+  // levers and not adopted (docs/benchmarks.md, "Choosing the default");
+  // trials and per-pixel stages keep a constant rate.
+  LrDecay lr_decay = LrDecay::kConstant;
+  double lr_final = 1;  // cosine: lr's fraction at the last planned step
+  int warmup_steps = 0;
+  double noise_lr_scale = 1;  // noise group's rate relative to lr
+  double vgg_weight = 0.1;    // lambda; VGG term dropped without weights
   std::vector<double> vgg_layer_weights_w = {1 / 14., 1 / 14., 4 / 14.,
                                              8 / 14.};
   std::vector<double> vgg_layer_weights_n = {8 / 19., 8 / 19., 2 / 19.,
