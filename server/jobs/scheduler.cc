@@ -81,7 +81,7 @@ Status Scheduler::Recover() {
       LogJob(spdlog::level::info, r.job.id(), "{}", note);
     }
     queue_.push_back(r.job.id());
-    queued_options_[r.job.id()] = r.job.options();
+    queued_options_[r.job.id()] = {r.job.options(), InputShape(r.job)};
     int position = 0;
     PublishState(r, note, QueuedEtaLocked(r.job.id(), &position));
   }
@@ -242,10 +242,12 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
   }
   if (queued && cluster_) {
     PublishState(*record, "accepted",
-                 eta_->EstimateJobSeconds(record->job.options()));
+                 eta_->EstimateJobSeconds(record->job.options(),
+                                          InputShape(record->job)));
   } else if (queued) {
     queue_.push_back(record->job.id());
-    queued_options_[record->job.id()] = record->job.options();
+    queued_options_[record->job.id()] = {record->job.options(),
+                                         InputShape(record->job)};
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     int position = 0;
     PublishState(*record, "accepted",
@@ -328,14 +330,19 @@ Status Scheduler::AdmitCost(const pb::JobOptions& options,
 void Scheduler::Decorate(pb::Job* job) {
   std::lock_guard<std::mutex> lock(mu_);
   if (auto it = running_.find(job->id()); it != running_.end()) {
-    job->set_eta_seconds(it->second->live.eta_seconds());
+    // Taken by a worker that has not published its first estimate yet.
+    const double live = it->second->live.eta_seconds();
+    job->set_eta_seconds(
+        live >= 0 ? live
+                  : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
     *job->mutable_progress() = it->second->live.progress();
   } else if (job->state() == pb::QUEUED) {
     int position = 0;
     double eta = QueuedEtaLocked(job->id(), &position);
     // Not in the queue any more: a worker has just taken it.
-    job->set_eta_seconds(eta >= 0 ? eta
-                                  : eta_->EstimateJobSeconds(job->options()));
+    job->set_eta_seconds(
+        eta >= 0 ? eta
+                 : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
     job->set_queue_position(position);
   }
 }
@@ -348,12 +355,17 @@ double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
     auto opts = queued_options_.find(q);
     double est = opts == queued_options_.end()
                      ? 0
-                     : eta_->EstimateJobSeconds(opts->second);
+                     : eta_->EstimateJobSeconds(opts->second.options,
+                                                opts->second.shape);
     if (q == id) return ahead / std::max(1, config_.workers) + est;
     ahead += est;
     ++*position;
   }
   return -1;
+}
+
+CaptureShape Scheduler::InputShape(const pb::Job& job) const {
+  return CaptureShapeOf(job, PathsFor(config_.data_dir, job.id()).input);
 }
 
 void Scheduler::PublishState(const JobRecord& r, const std::string& message,
@@ -561,7 +573,8 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
         1000);
   }
   RefreshGauges();
-  double estimate = eta_->EstimateJobSeconds(r.job.options());
+  double estimate =
+      eta_->EstimateJobSeconds(r.job.options(), InputShape(r.job));
   run->live.set_eta_seconds(estimate);
   PublishState(r, "running (attempt " + std::to_string(r.job.attempts()) + ")",
                estimate);

@@ -91,6 +91,9 @@ class Scheduler {
   void RefreshGauges();
   void RemoveJobFiles(const std::string& id);
   double QueuedEtaLocked(const std::string& id, int* position) const;
+  // The shape of `job`'s committed upload (the plan of an unseen
+  // configuration reads its photo size).
+  CaptureShape InputShape(const pb::Job& job) const;
   int64_t CountQueued() const;
 
   const ServerConfig config_;
@@ -107,7 +110,12 @@ class Scheduler {
   std::condition_variable work_cv_;   // workers wait for jobs
   std::condition_variable drain_cv_;  // shutdown waits for running jobs
   std::deque<std::string> queue_;
-  std::map<std::string, pb::JobOptions> queued_options_;  // for ETAs
+  // For ETAs: a queued job's options and the shape of its upload.
+  struct QueuedJob {
+    pb::JobOptions options;
+    CaptureShape shape;
+  };
+  std::map<std::string, QueuedJob> queued_options_;
   std::map<std::string, std::shared_ptr<RunningJob>> running_;
   bool accepting_ = true;
   bool draining_ = false;  // no new job starts
