@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/engine/catch_all.h"
+#include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/reconstruct.h"
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
@@ -146,8 +147,7 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   MG_RETURN_IF_ERROR(SyncTree(partial));
   RemoveTree(paths.output);
   MG_RETURN_IF_ERROR(DurableRename(partial, paths.output));
-  std::error_code ec;
-  fs::remove(paths.checkpoint, ec);  // the results supersede it
+  RemoveFitCheckpoints(paths.checkpoint);  // the results supersede them
   return JobRunResult{
       AnnotateSummary(result.summary_json, paths.output, warnings),
       result.nonfinite_events};

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <thread>
 
 namespace mg {
 namespace {
@@ -268,6 +270,46 @@ TEST(FitLoop, ResumesFromItsCheckpoint) {
   ASSERT_TRUE(out.ok());
   EXPECT_EQ(second.calls, 20 + 1);  // steps 21..40, then a final evaluation
   EXPECT_TRUE(torch::allclose(second.x, ref.x, 1e-6, 1e-7));
+  std::filesystem::remove(path);
+}
+
+// Cancels at `at`; step `slow` takes seconds (a 1024^2 refinement step).
+class SlowStepThenCancel : public CancelAt {
+ public:
+  SlowStepThenCancel(CancelToken* token, int slow, int at)
+      : CancelAt(token, at), slow_(slow) {}
+  void OnProgress(const ProgressEvent& e) override {
+    if (e.iteration == slow_)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5200));
+    CancelAt::OnProgress(e);
+  }
+
+ private:
+  int slow_;
+};
+
+TEST(FitLoop, SlowStepsAreCheckpointedByTimeAsWell) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("mg_fit_slow_" + std::to_string(::getpid()) + ".pt");
+  std::filesystem::remove(path);
+  Bowl first;
+  auto p1 = first.Problem();
+  CancelToken token;
+  SlowStepThenCancel sink(&token, 3, 5);
+  FitContext c1;
+  c1.cancel = &token;
+  c1.progress = &sink;
+  auto s = Settings(40);
+  s.checkpoint_path = path.string();
+  s.checkpoint_every = 1000;  // never by count in this run
+  ASSERT_FALSE(RunFit(p1, s, c1).ok());
+
+  Bowl second;
+  auto p2 = second.Problem();
+  FitContext c2;
+  ASSERT_TRUE(RunFit(p2, s, c2).ok());
+  // Saved after the slow step 3 (over 5 s since the start): steps 4..40.
+  EXPECT_EQ(second.calls, 37 + 1);
   std::filesystem::remove(path);
 }
 

@@ -2,9 +2,13 @@
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <map>
 #include <set>
 
+#include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/pixel_maps.h"
 #include "core/engine/svbrdf_maps.h"
 #include "core/io/capture_io.h"
@@ -173,6 +177,51 @@ TEST(Reconstruct, EtaWeighsRefinementStepsByTheirPixels) {
     if (e.step_seconds > 0) last = &e;
   EXPECT_EQ(last->stage, "refine");
   EXPECT_EQ(last->eta_seconds, 0);
+}
+
+// Cancels the run at one refinement step, as a server kill would end it.
+struct CancelInRefine : EventLog {
+  CancelToken* token;
+  int resolution, iteration;
+  CancelInRefine(CancelToken* t, int r, int i)
+      : token(t), resolution(r), iteration(i) {}
+  void OnProgress(const ProgressEvent& e) override {
+    EventLog::OnProgress(e);
+    if (e.stage == "refine" && e.resolution == resolution &&
+        e.iteration == iteration)
+      token->Cancel();
+  }
+};
+
+TEST(Reconstruct, RefinementResumesFromItsOwnCheckpoint) {
+  Capture c = RenderedCapture(ProceduralMaps(64), 3);
+  ReconstructOptions o = RefinedPerPixel(5, 6);
+  const auto ref = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mg_refine_ckpt_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  o.checkpoint_path = (dir / "checkpoint.pt").string();
+  o.checkpoint_every = 2;
+  CancelToken token;
+  CancelInRefine stop(&token, 64, 5);
+  EXPECT_FALSE(Reconstruct(c, nullptr, o, &stop, &token).ok());
+
+  EventLog resumed;
+  const auto out = Reconstruct(c, nullptr, o, &resumed, nullptr);
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  std::map<int, int> first_refine_step;  // resolution -> first iteration
+  for (const auto& e : resumed.events)
+    if (e.stage == "refine" && e.step_seconds > 0)
+      first_refine_step.emplace(e.resolution, e.iteration);
+  // 32^2 was done (saved at its 6th step); 64^2 goes on after its 4th.
+  EXPECT_EQ(first_refine_step.count(32), 0u);
+  EXPECT_EQ(first_refine_step[64], 5);
+  EXPECT_TRUE(torch::allclose(out->maps, ref->maps, 1e-5, 1e-6));
+  RemoveFitCheckpoints(o.checkpoint_path);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Reconstruct, RejectsAHoldoutThatLeavesNothingToFit) {

@@ -70,4 +70,20 @@ int LoadFitCheckpoint(const std::string& path, FitProblem& p,
   return static_cast<int>(all[0][0].item<double>());
 }
 
+std::string RefineCheckpointPath(const std::string& main_path, int resolution) {
+  return main_path + ".refine" + std::to_string(resolution);
+}
+
+void RemoveFitCheckpoints(const std::string& main_path) {
+  namespace fs = std::filesystem;
+  const fs::path main(main_path);
+  const std::string prefix = main.filename().string() + ".refine";
+  std::error_code ec;
+  fs::remove(main, ec);
+  for (const auto& entry : fs::directory_iterator(main.parent_path(), ec)) {
+    if (entry.path().filename().string().rfind(prefix, 0) == 0)
+      fs::remove(entry.path(), ec);
+  }
+}
+
 }  // namespace mg

@@ -20,6 +20,12 @@ Status SaveFitCheckpoint(const std::string& path, int iteration,
 int LoadFitCheckpoint(const std::string& path, FitProblem& problem,
                       std::vector<AdamGroup>& adams);
 
+// A job's fits share one checkpoint name: the main fit writes `main_path`,
+// refinement to `resolution` writes this one beside it.
+std::string RefineCheckpointPath(const std::string& main_path, int resolution);
+// Removes `main_path` and every refinement checkpoint beside it.
+void RemoveFitCheckpoints(const std::string& main_path);
+
 // Detached copies of every variable, and their restoration.
 std::vector<torch::Tensor> SnapshotVariables(const FitProblem& problem);
 void RestoreVariables(FitProblem& problem,

@@ -16,6 +16,11 @@ namespace mg {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// A checkpoint at least this often as well as every `checkpoint_every`
+// steps: slow steps (refinement at 1024^2) would otherwise leave a server
+// killed now and then without progress to resume, and quarantined
+// (server/jobs/quarantine.h).
+constexpr double kMaxSecondsBetweenCheckpoints = 5;
 constexpr char kNoiseGroup[] = "noise";  // latent_problem.cc's group name
 
 std::vector<std::string> SplitStarts(const std::string& starts, int64_t n) {
@@ -150,6 +155,7 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
   const auto start_names = SplitStarts(settings.start, batch);
 
   int i = LoadFitCheckpoint(settings.checkpoint_path, problem, adams);
+  Clock::time_point saved = Clock::now();
   GoodState good;
   good.Save(problem, adams);
   PhaseStallTest stall(settings.window, settings.rel_tolerance);
@@ -196,9 +202,12 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
     step.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     const double total = RecordStep(problem, settings, start_names, step, ctx);
     if (!settings.checkpoint_path.empty() && settings.checkpoint_every > 0 &&
-        (i + 1) % settings.checkpoint_every == 0) {
+        ((i + 1) % settings.checkpoint_every == 0 ||
+         std::chrono::duration<double>(Clock::now() - saved).count() >=
+             kMaxSecondsBetweenCheckpoints)) {
       MG_RETURN_IF_ERROR(
           SaveFitCheckpoint(settings.checkpoint_path, i + 1, problem, adams));
+      saved = Clock::now();
     }
     if (settings.adaptive) {
       stall.Add(phase, total);

@@ -8,6 +8,7 @@
 #include "core/engine/catch_all.h"
 #include "core/engine/flash_renderer.h"
 #include "core/engine/json_writer.h"
+#include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/image_loss.h"
 #include "core/engine/optim/latent_problem.h"
 #include "core/engine/optim/pixel_maps.h"
@@ -52,10 +53,14 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
   s.grad_clip = o.grad_clip;
   s.max_nonfinite_retries = o.max_nonfinite_retries;
   s.deadline_s = o.time_budget_s;
-  if (st.kind == StageKind::kMainFit) {
+  // The main fit and each refinement resume from their own file (a refined
+  // resolution's maps are other variables); trials and polish are short.
+  if (!o.checkpoint_path.empty() && st.kind == StageKind::kMainFit) {
     s.checkpoint_path = o.checkpoint_path;
-    s.checkpoint_every = o.checkpoint_every;
+  } else if (!o.checkpoint_path.empty() && st.kind == StageKind::kRefine) {
+    s.checkpoint_path = RefineCheckpointPath(o.checkpoint_path, st.resolution);
   }
+  s.checkpoint_every = o.checkpoint_every;
   return s;
 }
 
