@@ -9,6 +9,9 @@ set(MG_TEST_TOOLS_deploy mgserver mgclient)
 set(MG_TEST_TOOLS_bench mgbench)
 set(MG_TEST_TOOLS_render mgrender)
 set(MG_TEST_TOOLS_generator mgmodel)
+# Suites that time themselves run alone (ctest RUN_SERIAL): tests beside
+# them would change the speed they measure.
+set(MG_TEST_SERIAL_service "EtaAccuracy.*")
 # LD_PRELOAD shim recording fsync'd paths (tests/service/durability_test.cc).
 add_library(mg_fsync_log MODULE fixtures/fsync_log.cc)
 target_link_libraries(mg_fsync_log PRIVATE ${CMAKE_DL_LIBS})
@@ -44,7 +47,15 @@ foreach(dir ${MG_TEST_DIRS})
         MG_BINARY_DIR="${CMAKE_BINARY_DIR}")
       # A skipped test fails: the suite installs its own dependencies
       # (scripts/setup), so a skip would only hide a missing one.
-      gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
+      set(others "")
+      if(MG_TEST_SERIAL_${area})
+        gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60
+                             TEST_FILTER "${MG_TEST_SERIAL_${area}}"
+                             PROPERTIES LABELS ${area} RUN_SERIAL TRUE
+                             FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+        set(others TEST_FILTER "-${MG_TEST_SERIAL_${area}}")
+      endif()
+      gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 ${others}
                            PROPERTIES LABELS ${area}
                            FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
     endif()
