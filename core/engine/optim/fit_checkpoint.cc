@@ -70,14 +70,19 @@ int LoadFitCheckpoint(const std::string& path, FitProblem& p,
   return static_cast<int>(all[0][0].item<double>());
 }
 
+namespace {
+// Refinement checkpoints are named main_path + kRefineSuffix + resolution.
+constexpr char kRefineSuffix[] = ".refine";
+}  // namespace
+
 std::string RefineCheckpointPath(const std::string& main_path, int resolution) {
-  return main_path + ".refine" + std::to_string(resolution);
+  return main_path + kRefineSuffix + std::to_string(resolution);
 }
 
 void RemoveFitCheckpoints(const std::string& main_path) {
   namespace fs = std::filesystem;
   const fs::path main(main_path);
-  const std::string prefix = main.filename().string() + ".refine";
+  const std::string prefix = main.filename().string() + kRefineSuffix;
   std::error_code ec;
   fs::remove(main, ec);
   for (const auto& entry : fs::directory_iterator(main.parent_path(), ec)) {
