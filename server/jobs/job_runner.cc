@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -37,10 +38,12 @@ constexpr int kEngineCheckpointSteps = 10;
 
 // Test hook (tests/service/run_hardening_test.cc): MG_FAULT_INJECTION=throw
 // or bad_alloc makes every job throw after decoding, into the same wall a
-// c10::Error, cv::Exception or std::bad_alloc from the pipeline meets.
+// c10::Error, cv::Exception or std::bad_alloc from the pipeline meets;
+// sigkill kills the process there, as the kernel's OOM killer would.
 void InjectFaultForTests() {
   const char* fault = std::getenv("MG_FAULT_INJECTION");
   if (fault == nullptr) return;
+  if (std::string(fault) == "sigkill") std::raise(SIGKILL);
   if (std::string(fault) == "bad_alloc") throw std::bad_alloc();
   if (std::string(fault) == "throw") {
     throw std::out_of_range("stoi (injected fault)");

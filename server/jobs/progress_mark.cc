@@ -45,7 +45,10 @@ void ProgressCheckpoint::OnProgress(const ProgressEvent& e) {
   position_ = (segment_ << 32) | e.iteration;
   const double since =
       std::chrono::duration<double>(Clock::now() - last_write_).count();
-  if (e.iteration > 0 && since >= interval_s_) {
+  // The first step past every earlier run is written at once: a run killed
+  // soon after it got further still counts as progress (quarantine.h).
+  const bool first_advance = !Advanced(mark_) && position_ > mark_.reached;
+  if (first_advance || (e.iteration > 0 && since >= interval_s_)) {
     if (Status s = Commit(); !s.ok()) {
       spdlog::warn("progress checkpoint: {}", s.ToString());
     }

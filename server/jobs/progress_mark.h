@@ -1,7 +1,8 @@
 // How far a job's runs have got, kept durably in DATA/jobs/<id>/progress so
 // that start-up can tell a crash loop (the server died and the run got no
 // further than the one before) from a job that makes progress between
-// kills. Written after decoding and then every few seconds of optimisation.
+// kills. Written after decoding, on the first step past the previous runs,
+// and then every few seconds of optimisation.
 #pragma once
 
 #include <chrono>
@@ -34,7 +35,8 @@ inline bool Advanced(const ProgressMark& mark) {
 }
 
 // Forwards every event to `next` and writes the furthest position to the
-// mark file: on Commit and, while optimising, at most every `interval_s`.
+// mark file: on Commit, as soon as the run first gets past the mark it
+// started from, and then, while optimising, at most every `interval_s`.
 class ProgressCheckpoint : public ProgressSink {
  public:
   ProgressCheckpoint(std::string path, ProgressMark mark, double interval_s,

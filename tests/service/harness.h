@@ -32,6 +32,8 @@ class ServerProcess {
   bool Start();
   void Kill9();
   int Terminate();  // SIGTERM, returns the exit status
+  // Whether the server died by itself within `seconds` (then reaped).
+  bool DiesWithin(double seconds);
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int metrics_port() const { return metrics_port_; }

@@ -104,5 +104,26 @@ TEST_F(Quarantine, WritesAreThrottledWhileOptimising) {
   EXPECT_GT(ReadProgressMark(path_).reached, decoded);
 }
 
+TEST_F(Quarantine, TheFirstStepPastEarlierRunsIsWrittenAtOnce) {
+  Run(0, 30);  // an earlier run got to step 30
+  const int64_t earlier = ReadProgressMark(path_).reached;
+  ASSERT_TRUE(BeginRun(path_).ok());
+  RecordingSink next;
+  ProgressCheckpoint checkpoint(path_, ReadProgressMark(path_), 3600, &next);
+  checkpoint.OnProgress(Step("decode", 0));
+  ASSERT_TRUE(checkpoint.Commit().ok());
+  // Resumed at 20: nothing to write until it passes 30, then at once, so a
+  // kill right after step 31 still leaves an advanced mark.
+  for (int i = 21; i <= 30; ++i) checkpoint.OnProgress(Step("optimise", i));
+  EXPECT_FALSE(Advanced(ReadProgressMark(path_)));
+  checkpoint.OnProgress(Step("optimise", 31));
+  const ProgressMark passed = ReadProgressMark(path_);
+  EXPECT_TRUE(Advanced(passed));
+  EXPECT_GT(passed.reached, earlier);
+  // After that, throttled again (within the hour).
+  for (int i = 32; i <= 60; ++i) checkpoint.OnProgress(Step("optimise", i));
+  EXPECT_EQ(ReadProgressMark(path_).reached, passed.reached);
+}
+
 }  // namespace
 }  // namespace mg::server

@@ -76,14 +76,24 @@ class RunHardening : public ::testing::Test {
   std::map<std::string, std::string> files_;
 };
 
+// Sets the job runner's test fault (server/jobs/job_runner.cc) for the
+// servers started in its scope.
+class ScopedFault {
+ public:
+  explicit ScopedFault(const char* fault) {
+    setenv("MG_FAULT_INJECTION", fault, 1);
+  }
+  ~ScopedFault() { unsetenv("MG_FAULT_INJECTION"); }
+};
+
 TEST_F(RunHardening, ThrowInsideJobFailsItAndServerKeepsServing) {
   for (const char* fault : {"throw", "bad_alloc"}) {
     SCOPED_TRACE(fault);
-    setenv("MG_FAULT_INJECTION", fault, 1);
     ServerProcess server(root_ + "/data-" + fault);
-    const bool started = server.Start();
-    unsetenv("MG_FAULT_INJECTION");
-    ASSERT_TRUE(started) << server.log_path();
+    {
+      ScopedFault injected(fault);  // the server inherits it
+      ASSERT_TRUE(server.Start()) << server.log_path();
+    }
     auto stub = server.Stub();
     pb::Job job;
     ASSERT_TRUE(Submit(stub.get(), PerPixel(5, kSize), &job).ok());
@@ -178,9 +188,43 @@ TEST_F(RunHardening, JobsThatCannotFitAreRefused) {
 
 TEST_F(RunHardening, CrashLoopIsQuarantinedAtStartUp) {
   const std::string data = root_ + "/data";
-  // Progress marks only after decoding: every run after the first dies
-  // without advancing, as a job that kills the server at once would.
-  const std::vector<std::string> args = {"--max-crashes", "2",
+  const std::vector<std::string> args = {"--max-crashes", "2"};
+  // A job that kills the server right after decoding, every run: the first
+  // run's mark is its only progress, so runs 2 and 3 count as crashes.
+  std::string id;
+  {
+    ScopedFault fault("sigkill");
+    ServerProcess first(data, args);
+    ASSERT_TRUE(first.Start()) << first.log_path();
+    pb::Job job;
+    ASSERT_TRUE(
+        Submit(first.Stub().get(), PerPixel(kEndless, kSize), &job).ok());
+    id = job.id();
+    ASSERT_TRUE(first.DiesWithin(30));
+    for (int run = 2; run <= 3; ++run) {
+      ServerProcess server(data, args);
+      server.Start();  // the recovered job may kill it before it serves
+      ASSERT_TRUE(server.DiesWithin(30)) << "run " << run;
+    }
+  }
+  ServerProcess server(data, args);
+  ASSERT_TRUE(server.Start()) << server.log_path();
+  auto stub = server.Stub();
+  pb::Job job = Get(stub.get(), id);
+  EXPECT_EQ(job.state(), pb::FAILED);
+  EXPECT_EQ(job.error_code(), pb::JOB_ERROR_CRASH_LOOP);
+  EXPECT_EQ(job.crashes(), 2);
+  EXPECT_EQ(job.attempts(), 3);
+  EXPECT_NE(job.error().find("crashed the server 2 times"), std::string::npos)
+      << job.error();
+  EXPECT_TRUE(Answers(stub.get()));
+}
+
+TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
+  const std::string data = root_ + "/data";
+  // Marks at most hourly while optimising, yet every run killed once it is
+  // RUNNING a while has stepped past its predecessors: none counts.
+  const std::vector<std::string> args = {"--max-crashes", "1",
                                          "--checkpoint-seconds", "3600"};
   std::string id;
   for (int run = 1; run <= 3; ++run) {
@@ -196,22 +240,10 @@ TEST_F(RunHardening, CrashLoopIsQuarantinedAtStartUp) {
     ASSERT_TRUE(WaitForState(stub.get(), id, pb::RUNNING, 30, &last))
         << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
         << last.error();
-    EXPECT_EQ(last.crashes(), std::max(0, run - 2)) << "run " << run;
-    // The first run gets as far as decoding (its only progress mark); the
-    // others die at once.
-    if (run == 1) std::this_thread::sleep_for(std::chrono::seconds(1));
+    EXPECT_EQ(last.crashes(), 0) << "run " << run;
+    std::this_thread::sleep_for(std::chrono::seconds(1));
     server.Kill9();
   }
-  ServerProcess server(data, args);
-  ASSERT_TRUE(server.Start()) << server.log_path();
-  auto stub = server.Stub();
-  pb::Job job = Get(stub.get(), id);
-  EXPECT_EQ(job.state(), pb::FAILED);
-  EXPECT_EQ(job.error_code(), pb::JOB_ERROR_CRASH_LOOP);
-  EXPECT_EQ(job.crashes(), 2);
-  EXPECT_NE(job.error().find("crashed the server 2 times"), std::string::npos)
-      << job.error();
-  EXPECT_TRUE(Answers(stub.get()));
 }
 
 TEST_F(RunHardening, GracefulHandBacksNeverCount) {
