@@ -4,6 +4,7 @@
 // --ids-file lists every accepted job, so that a soak that kills the server
 // meanwhile (scripts/soak) can check each one afterwards.
 #include <grpcpp/grpcpp.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -27,6 +28,12 @@ namespace fs = std::filesystem;
 namespace pb = ::materialgan::v1;
 using Clock = std::chrono::steady_clock;
 
+// One attempt's deadline; a job's watch gives up after kWatchTimeout.
+constexpr std::chrono::seconds kCallTimeout{30};
+constexpr std::chrono::seconds kWatchTimeout{600};
+// A submission begun before --duration ends is retried this much longer.
+constexpr std::chrono::seconds kSubmitGrace{60};
+
 struct Config {
   std::string server = "127.0.0.1:50051", token, capture, ids_file;
   int clients = 4;
@@ -39,7 +46,8 @@ struct Config {
 struct Stats {
   std::mutex mu;
   std::vector<double> accept_s, total_s;
-  std::map<std::string, int> errors;  // status code or final state
+  std::map<std::string, int> errors;   // status code or final state
+  std::map<std::string, int> retries;  // transient failures survived
   int succeeded = 0;
   std::ofstream ids;  // accepted job ids, one a line, when asked
 };
@@ -63,16 +71,43 @@ std::map<std::string, std::string> ReadCapture(const std::string& dir) {
   return files;
 }
 
-std::unique_ptr<grpc::ClientContext> Context(const Config& c) {
+std::unique_ptr<grpc::ClientContext> Context(const Config& c,
+                                             Clock::time_point deadline) {
   auto ctx = std::make_unique<grpc::ClientContext>();
   if (!c.token.empty()) ctx->AddMetadata("authorization", "Bearer " + c.token);
+  // A restarting server (scripts/soak kills it) is waited for, not failed.
+  ctx->set_wait_for_ready(true);
+  ctx->set_deadline(std::chrono::system_clock::now() +
+                    (deadline - Clock::now()));
   return ctx;
 }
 
-// One submit + watch; records into `stats`.
+// The server went away (killed, restarting): the same request is sent again.
+bool Transient(const grpc::Status& s) {
+  switch (s.error_code()) {
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+    case grpc::StatusCode::ABORTED:
+    case grpc::StatusCode::UNKNOWN:
+      return true;
+    default:
+      return false;
+  }
+}
+
+void Count(std::map<std::string, int>* counts, const std::string& what,
+           Stats* stats) {
+  std::lock_guard<std::mutex> lock(stats->mu);
+  ++(*counts)[what];
+}
+
+// One job as a careful backend client runs it: submit under an idempotency
+// key, sent again while the server is away (one job however often), then
+// watch it to its end, resuming after the last event seen when the stream
+// breaks. Records into `stats`.
 void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
             const std::map<std::string, std::string>& files, uint64_t seed,
-            Stats* stats) {
+            Clock::time_point give_up, Stats* stats) {
   Clock::time_point t0 = Clock::now();
   pb::SubmitHeader header;
   header.mutable_options()->set_method(
@@ -81,19 +116,24 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
   header.mutable_options()->set_working_resolution(c.resolution);
   if (c.no_refine) header.mutable_options()->add_refine_resolutions(0);
   if (!c.allow_cache) header.mutable_options()->set_seed(seed);
+  // The key doubles as the label, so a listing shows a duplicate.
+  const std::string key =
+      "lt" + std::to_string(getpid()) + "-" + std::to_string(seed);
+  header.set_idempotency_key(key);
+  header.set_label(key);
   pb::Job job;
   grpc::Status s;
-  {
-    auto ctx = Context(c);
+  for (int attempt = 0;; ++attempt) {
+    if (attempt > 0) Count(&stats->retries, "submit", stats);
+    auto ctx = Context(c, std::min(give_up, Clock::now() + kCallTimeout));
     s = mg::client::UploadBytes(stub, ctx.get(), header, files, &job);
+    if (s.ok() || !Transient(s) || Clock::now() >= give_up) break;
   }
   double accept = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!s.ok()) {
-    {
-      std::lock_guard<std::mutex> lock(stats->mu);
-      ++stats->errors["submit code " + std::to_string(s.error_code())];
-    }
-    // A server that is down answers at once: no busy loop until it is back.
+    Count(&stats->errors, "submit code " + std::to_string(s.error_code()),
+          stats);
+    // A refusal (queue full, quota) answers at once: no busy loop.
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     return;
   }
@@ -101,16 +141,22 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
     std::lock_guard<std::mutex> lock(stats->mu);
     stats->ids << job.id() << std::endl;  // flushed: the run may be killed
   }
-  auto ctx = Context(c);
   pb::WatchJobRequest wreq;
   wreq.set_id(job.id());
-  auto reader = stub->WatchJob(ctx.get(), wreq);
-  pb::JobEvent e;
   pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
-  while (reader->Read(&e)) {
-    if (e.kind() == pb::STATE) last = e.state();
+  const Clock::time_point watch_deadline = Clock::now() + kWatchTimeout;
+  for (int attempt = 0;; ++attempt) {
+    if (attempt > 0) Count(&stats->retries, "watch", stats);
+    auto ctx = Context(c, watch_deadline);
+    auto reader = stub->WatchJob(ctx.get(), wreq);
+    pb::JobEvent e;
+    while (reader->Read(&e)) {
+      wreq.set_after_seq(e.seq());
+      if (e.kind() == pb::STATE) last = e.state();
+    }
+    s = reader->Finish();
+    if (s.ok() || !Transient(s) || Clock::now() >= watch_deadline) break;
   }
-  s = reader->Finish();
   double total = std::chrono::duration<double>(Clock::now() - t0).count();
   std::lock_guard<std::mutex> lock(stats->mu);
   stats->accept_s.push_back(accept);
@@ -122,6 +168,16 @@ void RunOne(const Config& c, pb::MaterialGan::Stub* stub,
     ++stats->succeeded;
     stats->total_s.push_back(total);
   }
+}
+
+// {"key":n,...}; keys are ASCII without quotes.
+std::string JsonCounts(const std::map<std::string, int>& counts) {
+  std::string out = "{";
+  for (const auto& [k, n] : counts) {
+    if (out.size() > 1) out += ",";
+    out += "\"" + k + "\":" + std::to_string(n);
+  }
+  return out + "}";
 }
 
 }  // namespace
@@ -176,7 +232,9 @@ int main(int argc, char** argv) {
   for (int i = 0; i < c.clients; ++i) {
     clients.emplace_back([&] {
       auto stub = pb::MaterialGan::NewStub(channel);
-      while (Clock::now() < stop) RunOne(c, stub.get(), files, seed++, &stats);
+      while (Clock::now() < stop) {
+        RunOne(c, stub.get(), files, seed++, stop + kSubmitGrace, &stats);
+      }
     });
   }
   for (auto& t : clients) t.join();
@@ -194,7 +252,9 @@ int main(int argc, char** argv) {
               << ",\"accept_p99_s\":" << Percentile(stats.accept_s, 99)
               << ",\"total_p50_s\":" << Percentile(stats.total_s, 50)
               << ",\"total_p90_s\":" << Percentile(stats.total_s, 90)
-              << ",\"total_p99_s\":" << Percentile(stats.total_s, 99) << "}\n";
+              << ",\"total_p99_s\":" << Percentile(stats.total_s, 99)
+              << ",\"errors_by_kind\":" << JsonCounts(stats.errors)
+              << ",\"retries\":" << JsonCounts(stats.retries) << "}\n";
   } else {
     std::cout << "clients " << c.clients << ", " << elapsed << " s\n"
               << "succeeded " << stats.succeeded << " (" << throughput
@@ -207,6 +267,8 @@ int main(int argc, char** argv) {
               << Percentile(stats.total_s, 99) << " s\n";
     for (const auto& [k, n] : stats.errors)
       std::cout << "  " << k << ": " << n << "\n";
+    for (const auto& [k, n] : stats.retries)
+      std::cout << "  " << k << " retried (server away): " << n << "\n";
   }
   return errors == 0 ? 0 : 1;
 }
