@@ -17,6 +17,7 @@ ReconstructOptions PublicOptions() {
   o.init = InitMode::kPublic;
   o.optimizer = kPublicDefaults.optimizer;
   o.lr = kPublicDefaults.lr;
+  o.adam_beta1 = kPublicDefaults.adam_beta1;
   o.iterations = kPublicDefaults.iterations;
   o.trial_iterations = kPublicDefaults.trial_iterations;
   o.refine_iterations = kPublicDefaults.refine_iterations;
@@ -31,6 +32,7 @@ ReconstructOptions PaperOptions() {
   o.init = InitMode::kPaper;
   o.optimizer = kPaperDefaults.optimizer;
   o.lr = kPaperDefaults.lr;
+  o.adam_beta1 = kPaperDefaults.adam_beta1;
   o.iterations = kPaperDefaults.iterations;
   return o;
 }
@@ -95,7 +97,8 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
         "config modifier '" + modifier +
         "': expected optimizer=adam|public, "
         "schedule=alternate|joint|sequential, decay=constant|cosine, "
-        "phase-steps=N, lr=X, lr-final=X, warmup=N, noise-lr=X, trials=N, "
+        "phase-steps=N, lr=X, beta1=X (below 1), lr-final=X, warmup=N, "
+        "noise-lr=X, trials=N, "
         "min=N, max=N, window=N, tol=X or vgg-views=N");
   };
   if (key == "schedule") {
@@ -127,6 +130,9 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
   const int n = static_cast<int>(std::lround(x));
   if (key == "lr") {
     o.lr = x;
+  } else if (key == "beta1") {
+    if (x >= 1) return bad();
+    o.adam_beta1 = x;
   } else if (key == "lr-final") {
     o.lr_final = x;
   } else if (key == "warmup") {

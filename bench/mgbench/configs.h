@@ -27,8 +27,8 @@ void ScaleIterations(ReconstructOptions& options, double scale);
 // Comma-separated names -> configs (empty = all); unknown names are errors.
 // A name may carry modifiers, "adaptive+optimizer=public+lr=0.04": the base
 // config with those options changed (optimizer, schedule, decay,
-// phase-steps, lr, lr-final, warmup, noise-lr, trials, min, max, window, tol,
-// vgg-views), named by the whole string in bench.json.
+// phase-steps, lr, beta1, lr-final, warmup, noise-lr, trials, min, max, window,
+// tol, vgg-views), named by the whole string in bench.json.
 StatusOr<std::vector<BenchConfig>> SelectConfigs(const std::string& names);
 
 }  // namespace mg::bench

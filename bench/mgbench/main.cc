@@ -43,7 +43,7 @@ Options:
                      NAME+key=value+... changes options of NAME (e.g.
                      adaptive+lr=0.05+schedule=joint; keys: optimizer,
                      schedule, decay, phase-steps, lr, lr-final, warmup,
-                     noise-lr, trials, min, max, window, tol, vgg-views)
+                     noise-lr, beta1, trials, min, max, window, tol, vgg-views)
   --snapshot-every N steps between error points
   --device D         throughput device (cpu, cuda)
   --budget-s S       throughput: skip jobs that would not fit

@@ -2,10 +2,10 @@
 // scenes (docs/benchmarks.md, "Choosing the default"). Work is counted in
 // optimiser steps (a batched step of two starts once): deterministic, and
 // on a shared machine unlike seconds independent of the load; mgbench
-// --quick reports the same in seconds. On glossy the default must reach
-// public's final held-out error within a third of public's steps (the
-// issue's bar); on the in-manifold scene it does not yet (60 of 108 steps
-// measured), so there the test guards the measured level: within 0.6.
+// --quick reports the same in seconds. On both scenes the default must
+// reach public's final held-out error within a third of public's steps
+// (the bar): with torch's momentum decay 0.9 the in-manifold scene
+// took 60 of 108 steps, with the default's 0.5 it takes 20.
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
@@ -74,13 +74,9 @@ TEST(AdaptiveDefault, ReachesPublicFinalErrorInAFractionOfItsSteps) {
     SCOPED_TRACE(scene);
     ASSERT_GT(r.public_steps, 0);
     ASSERT_GE(r.default_steps, 0) << "never reached public's final error";
+    EXPECT_LE(3 * r.default_steps, r.public_steps)
+        << r.default_steps << " of " << r.public_steps;
   }
-  const Reach& glossy = reach.at("glossy");
-  EXPECT_LE(3 * glossy.default_steps, glossy.public_steps)
-      << glossy.default_steps << " of " << glossy.public_steps;
-  const Reach& manifold = reach.at("manifold-1");
-  EXPECT_LE(5 * manifold.default_steps, 3 * manifold.public_steps)
-      << manifold.default_steps << " of " << manifold.public_steps;
 }
 
 }  // namespace

@@ -12,9 +12,9 @@ namespace {
 // Adam written out from its definition (Kingma & Ba, algorithm 1), one
 // float64 tensor per step; the reference the persistent mode must match.
 torch::Tensor ReferenceAdam(torch::Tensor p,
-                            const std::vector<torch::Tensor>& grads,
-                            double lr) {
-  const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+                            const std::vector<torch::Tensor>& grads, double lr,
+                            double b1 = 0.9) {
+  const double b2 = 0.999, eps = 1e-8;
   auto m = torch::zeros_like(p), v = torch::zeros_like(p);
   for (size_t t = 1; t <= grads.size(); ++t) {
     const auto& g = grads[t - 1];
@@ -48,20 +48,46 @@ TEST(AdamGroup, PublicModeIsAdamsFirstStepEveryTime) {
 }
 
 TEST(AdamGroup, PersistentModeMatchesTheTextbookAdam) {
-  auto p = torch::tensor({{0.5, -1.0, 2.0}}, torch::kFloat64);
-  auto x = p.clone().set_requires_grad(true);
-  AdamGroup adam({x}, 0.05, OptimizerMode::kAdam);
-  std::vector<torch::Tensor> grads;
-  for (int step = 0; step < 6; ++step) {
-    // Gradients whose size and sign change, so moments matter.
-    grads.push_back(torch::tensor({{1.0 + step, -0.3 * step, std::cos(step)}},
-                                  torch::kFloat64));
-    x.mutable_grad() = grads.back().clone();
-    adam.Step();
+  // torch's momentum decay and the project default's.
+  for (double beta1 : {kTorchAdamBeta1, 0.5}) {
+    SCOPED_TRACE(beta1);
+    auto p = torch::tensor({{0.5, -1.0, 2.0}}, torch::kFloat64);
+    auto x = p.clone().set_requires_grad(true);
+    AdamGroup adam({x}, 0.05, OptimizerMode::kAdam, beta1);
+    std::vector<torch::Tensor> grads;
+    for (int step = 0; step < 6; ++step) {
+      // Gradients whose size and sign change, so moments matter.
+      grads.push_back(torch::tensor({{1.0 + step, -0.3 * step, std::cos(step)}},
+                                    torch::kFloat64));
+      x.mutable_grad() = grads.back().clone();
+      adam.Step();
+    }
+    const auto expected = ReferenceAdam(p, grads, 0.05, beta1);
+    EXPECT_TRUE(torch::allclose(x.detach(), expected, 0, 1e-12))
+        << x << expected;
   }
-  EXPECT_TRUE(
-      torch::allclose(x.detach(), ReferenceAdam(p, grads, 0.05), 0, 1e-12))
-      << x << ReferenceAdam(p, grads, 0.05);
+}
+
+TEST(AdamGroup, LowerMomentumDecayFollowsATurnedGradientSooner) {
+  // Five steps downhill, then the gradient turns: with torch's 0.9 the old
+  // direction still wins the next steps; with 0.5 the second step turns.
+  auto steps_until_turned = [](double beta1) {
+    auto p = torch::zeros({1, 1}, torch::kFloat64).set_requires_grad(true);
+    AdamGroup adam({p}, 0.1, OptimizerMode::kAdam, beta1);
+    for (int step = 0; step < 5; ++step) {
+      p.mutable_grad() = torch::ones({1, 1}, torch::kFloat64);
+      adam.Step();
+    }
+    for (int step = 1; step <= 20; ++step) {
+      const double before = p.item<double>();
+      p.mutable_grad() = -torch::ones({1, 1}, torch::kFloat64);
+      adam.Step();
+      if (p.item<double>() > before) return step;
+    }
+    return 0;
+  };
+  EXPECT_EQ(steps_until_turned(0.5), 1);
+  EXPECT_GE(steps_until_turned(kTorchAdamBeta1), 4);
 }
 
 TEST(AdamGroup, PersistentMomentsShrinkStepsWhenGradientFlips) {

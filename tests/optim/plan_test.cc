@@ -51,6 +51,9 @@ TEST(Plan, DefaultOnASevenPhoto1024CaptureTrialsFitsAndRefinesTo1024) {
   EXPECT_TRUE(main.stop.adaptive);
   EXPECT_EQ(main.stop.max_steps, kAdaptiveDefaults.max_iterations);
   EXPECT_EQ(main.optimizer, kAdaptiveDefaults.optimizer);
+  // The measured momentum decay in the latent stages only.
+  EXPECT_EQ(trial.adam_beta1, kAdaptiveDefaults.adam_beta1);
+  EXPECT_EQ(main.adam_beta1, kAdaptiveDefaults.adam_beta1);
   EXPECT_TRUE(main.loss.vgg);
   EXPECT_EQ(main.loss.black_leak > 0, true);
   for (int i : {2, 3}) {
@@ -60,6 +63,7 @@ TEST(Plan, DefaultOnASevenPhoto1024CaptureTrialsFitsAndRefinesTo1024) {
     EXPECT_EQ(r.optimizer, OptimizerMode::kAdam);
     EXPECT_EQ(r.stop.max_steps, kAdaptiveDefaults.refine_iterations);
     EXPECT_EQ(r.pixel_param, PixelParam::kDirect);
+    EXPECT_EQ(r.adam_beta1, kTorchAdamBeta1);
   }
   EXPECT_EQ(p.target_filter, ResampleFilter::kArea);
   EXPECT_EQ(p.final_resolution(), 1024);

@@ -57,7 +57,6 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   o.init = InitMode::kMean;
   o.iterations = 150;
   o.holdout = 2;
-  o.lr = 0.05;
   auto result = Reconstruct(all, &model, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   torch::NoGradGuard no_grad;

@@ -109,8 +109,10 @@ TEST(StartSelection, AdaptiveContinuesTheWinnerPublicRestartsIt) {
     // The trial made progress, so the two behaviours differ.
     ASSERT_LT(trial.back().mse, 0.9 * trial.front().mse);
     if (mode == InitMode::kAdaptive) {
+      // It starts where the trial's last step left it. (Losses are taken
+      // before each step, and at lr 0.1 this tiny fit oscillates: that
+      // last step went from 0.0017 to 0.0039, so no bound by trial.back.)
       EXPECT_LT(main.front().mse, 0.95 * trial.front().mse);
-      EXPECT_LE(main.front().mse, 1.05 * trial.back().mse);
     } else {
       EXPECT_NEAR(main.front().mse, trial.front().mse,
                   1e-3 * trial.front().mse);

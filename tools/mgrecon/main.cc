@@ -106,6 +106,7 @@ int main(int argc, char** argv) {
     o.public_mode = true;
     o.optimizer = mg::kPublicDefaults.optimizer;
     o.lr = mg::kPublicDefaults.lr;
+    o.adam_beta1 = mg::kPublicDefaults.adam_beta1;
     o.trial_iterations = mg::kPublicDefaults.trial_iterations;
     o.refine_iterations = mg::kPublicDefaults.refine_iterations;
     o.refine_lr = mg::kPublicDefaults.refine_lr;

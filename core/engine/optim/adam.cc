@@ -7,8 +7,8 @@
 namespace mg {
 
 AdamGroup::AdamGroup(std::vector<torch::Tensor> params, double lr,
-                     OptimizerMode mode)
-    : params_(std::move(params)), lr_(lr), mode_(mode) {
+                     OptimizerMode mode, double beta1)
+    : params_(std::move(params)), lr_(lr), mode_(mode), beta1_(beta1) {
   for (const auto& p : params_) {
     m_.push_back(torch::zeros_like(p));
     v_.push_back(torch::zeros_like(p));
@@ -42,9 +42,9 @@ void AdamGroup::Step(double clip, double lr_scale) {
       params_[i].sub_(lr * g / (g.abs() + kEps));
       continue;
     }
-    m_[i].mul_(kBeta1).add_(g, 1 - kBeta1);
+    m_[i].mul_(beta1_).add_(g, 1 - beta1_);
     v_[i].mul_(kBeta2).addcmul_(g, g, 1 - kBeta2);
-    const double bc1 = 1 - std::pow(kBeta1, static_cast<double>(t_));
+    const double bc1 = 1 - std::pow(beta1_, static_cast<double>(t_));
     const double bc2 = 1 - std::pow(kBeta2, static_cast<double>(t_));
     auto denom = (v_[i] / bc2).sqrt().add_(kEps);
     params_[i].sub_(lr / bc1 * m_[i] / denom);

@@ -13,7 +13,9 @@ namespace mg {
 
 class AdamGroup {
  public:
-  AdamGroup(std::vector<torch::Tensor> params, double lr, OptimizerMode mode);
+  // `beta1` is the first-moment (momentum) decay of the persistent mode.
+  AdamGroup(std::vector<torch::Tensor> params, double lr, OptimizerMode mode,
+            double beta1 = kTorchAdamBeta1);
 
   // Applies one step from the params' .grad() at lr() x `lr_scale` (a
   // schedule's factor, so lr() stays the base rate checkpoints keep); `clip`
@@ -33,8 +35,9 @@ class AdamGroup {
   std::vector<torch::Tensor> m_, v_;
   double lr_;
   OptimizerMode mode_;
+  double beta1_;
   int64_t t_ = 0;
-  static constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-8;
+  static constexpr double kBeta2 = 0.999, kEps = 1e-8;
 };
 
 }  // namespace mg

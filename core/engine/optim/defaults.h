@@ -11,6 +11,7 @@ namespace mg {
 struct ScheduleDefaults {
   OptimizerMode optimizer;
   double lr;
+  double adam_beta1;     // persistent Adam's momentum decay (latent stages)
   int iterations;        // main-fit steps per start; 0 = adaptive stopping
   int trial_iterations;  // start trials (adaptive, public)
   // Adaptive stopping: at least min, at most max steps; stop when a phase's
@@ -28,16 +29,31 @@ struct ScheduleDefaults {
   double refine_lr;
 };
 
-// Persistent Adam at lr 0.1: in the quick matrix it reached the public
-// schedule's final held-out error in 20-60 of that schedule's 108 steps;
-// lr 0.02 took 75 or never did (docs/benchmarks.md, "Choosing the default").
+// Persistent Adam at lr 0.1 with momentum decay 0.5: on eight quick-matrix
+// scenes it reached the public schedule's final held-out error in 15-30 of
+// that schedule's 108 steps; torch's 0.9 took 20-90, lr 0.02 75 or never
+// (docs/benchmarks.md, "Choosing the default" and "Third round").
 inline constexpr ScheduleDefaults kAdaptiveDefaults = {
-    OptimizerMode::kAdam, 0.1, 0, 80, 100, 1000, 1e-3, 50, 400, 0, 20, 0.01};
+    OptimizerMode::kAdam,
+    0.1,
+    0.5,
+    0,
+    80,
+    100,
+    1000,
+    1e-3,
+    50,
+    400,
+    0,
+    20,
+    0.01,
+};
 // The public code (docs/model-format.md): fresh Adam every step, lr 0.02,
 // 1000 steps, 80-step trials, 20 refinement steps at lr 0.01 per stage.
 inline constexpr ScheduleDefaults kPublicDefaults = {
     OptimizerMode::kPublicFreshAdam,
     0.02,
+    kTorchAdamBeta1,
     1000,
     80,
     0,
@@ -52,6 +68,7 @@ inline constexpr ScheduleDefaults kPublicDefaults = {
 inline constexpr ScheduleDefaults kPaperDefaults = {
     OptimizerMode::kPublicFreshAdam,
     0.01,
+    kTorchAdamBeta1,
     2000,
     0,
     0,

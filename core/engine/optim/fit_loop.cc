@@ -150,7 +150,8 @@ StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
                             FitContext& ctx) {
   std::vector<AdamGroup> adams;
   for (const auto& g : problem.groups)
-    adams.emplace_back(g.tensors, settings.lr, settings.optimizer);
+    adams.emplace_back(g.tensors, settings.lr, settings.optimizer,
+                       settings.adam_beta1);
   const int64_t batch = problem.groups[0].tensors[0].size(0);
   const auto start_names = SplitStarts(settings.start, batch);
 

@@ -66,6 +66,7 @@ struct FitSettings {
   int warmup_steps = 0;       // linear ramp up to lr over these steps
   double noise_lr_scale = 1;  // the noise group's rate relative to lr
   OptimizerMode optimizer = OptimizerMode::kAdam;
+  double adam_beta1 = kTorchAdamBeta1;  // persistent Adam's momentum decay
   PhaseSchedule schedule = PhaseSchedule::kAlternate;
   int phase_steps = 10;
   double grad_clip = 0;

@@ -24,6 +24,9 @@ enum class InitMode {
   kConst
 };
 enum class OptimizerMode { kAdam, kPublicFreshAdam };
+// torch.optim.Adam's default first-moment (momentum) decay, the public
+// code's; the project default's is in defaults.h.
+inline constexpr double kTorchAdamBeta1 = 0.9;
 enum class PhaseSchedule { kAlternate, kSequential, kJoint };
 // Step size over a fit's planned steps: constant, or a half cosine from the
 // rate down to a fraction of it at the last planned step.

@@ -15,6 +15,7 @@
 
 namespace mg {
 
+struct Model;
 struct ReconstructOptions;
 
 // What the planner needs to know before any step runs.
@@ -28,6 +29,10 @@ struct PlanFacts {
   bool has_vgg = false;
   bool has_specular_files = false;  // latent_const files (else derived)
 };
+
+// The facts `model` gives (null: none); the capture's are left unset. The
+// engine, the cost model and the server's ETA all start from these.
+PlanFacts PlanFactsOf(const Model* model);
 
 enum class StageKind { kTrial, kMainFit, kPolish, kRefine };
 
@@ -66,6 +71,7 @@ struct PlanStage {
   int resolution = 0;
   OptimizerMode optimizer = OptimizerMode::kAdam;
   double lr = 0;
+  double adam_beta1 = kTorchAdamBeta1;  // persistent Adam's momentum decay
   LrDecay lr_decay = LrDecay::kConstant;
   double lr_final = 1;  // cosine: fraction of lr at the last planned step
   int warmup_steps = 0;

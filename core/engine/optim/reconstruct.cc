@@ -48,6 +48,7 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
   s.warmup_steps = st.warmup_steps;
   s.noise_lr_scale = st.noise_lr_scale;
   s.optimizer = st.optimizer;
+  s.adam_beta1 = st.adam_beta1;
   s.schedule = st.schedule;
   s.phase_steps = o.phase_steps;
   s.grad_clip = o.grad_clip;
@@ -462,15 +463,10 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
 
 PlanFacts FactsFor(const Capture& capture, const Model* model,
                    const ReconstructOptions& options) {
-  PlanFacts f;
+  PlanFacts f = PlanFactsOf(model);
   f.photos = static_cast<int>(capture.num_views()) - options.holdout;
   f.photo_resolution =
       capture.images.defined() ? static_cast<int>(capture.resolution()) : 0;
-  f.has_generator = model && model->generator;
-  if (f.has_generator)
-    f.generator_resolution = model->generator->architecture().resolution;
-  f.has_vgg = model && model->vgg;
-  f.has_specular_files = model && model->has_specular_start();
   const int working = options.method == Method::kMaterialGan
                           ? f.generator_resolution
                           : options.working_resolution;
@@ -503,6 +499,7 @@ std::string ReconstructOptions::ToJson() const {
       .Add("expected_iterations", expected_iterations)
       .Add("time_budget_s", time_budget_s)
       .Add("lr", lr)
+      .Add("adam_beta1", adam_beta1)
       .Add("lr_decay", LrDecayName(lr_decay))
       .Add("lr_final", lr_final)
       .Add("warmup_steps", warmup_steps)

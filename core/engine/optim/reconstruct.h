@@ -35,6 +35,9 @@ struct ReconstructOptions {
   int expected_iterations = kAdaptiveDefaults.expected_iterations;
   double time_budget_s = 0;  // 0 = none
   double lr = kAdaptiveDefaults.lr;
+  // Persistent Adam's momentum decay in the latent stages (trials and main
+  // fit); per-pixel stages keep torch's 0.9.
+  double adam_beta1 = kAdaptiveDefaults.adam_beta1;
   // The main latent fit's rate over its planned (max) steps, measured as
   // levers and not adopted (docs/benchmarks.md, "Choosing the default");
   // trials and per-pixel stages keep a constant rate.
