@@ -75,15 +75,9 @@ CostEstimate EstimateCost(const CostInput& in) {
 std::vector<CostStage> StagesFor(const ReconstructOptions& options,
                                  const Model* model, int64_t fit_views,
                                  int64_t photo_side) {
-  PlanFacts facts;
+  PlanFacts facts = PlanFactsOf(model);
   facts.photos = static_cast<int>(fit_views);
   facts.photo_resolution = static_cast<int>(photo_side);
-  facts.has_generator = model && model->generator;
-  if (facts.has_generator) {
-    facts.generator_resolution = model->generator->architecture().resolution;
-  }
-  facts.has_vgg = model && model->vgg;
-  facts.has_specular_files = model && model->has_specular_start();
   StatusOr<ReconstructionPlan> plan = BuildPlan(options, facts);
   std::vector<CostStage> stages;
   if (!plan.ok()) return stages;

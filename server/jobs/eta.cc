@@ -42,19 +42,10 @@ bool SameShape(const RunProfile& a, const RunProfile& b) {
   return true;
 }
 
-PlanFacts ModelFacts(const Model* model) {
-  PlanFacts f;
-  f.has_generator = model && model->generator;
-  if (f.has_generator)
-    f.generator_resolution = model->generator->architecture().resolution;
-  f.has_vgg = model && model->vgg;
-  f.has_specular_files = model && model->has_specular_start();
-  return f;
-}
 }  // namespace
 
 EtaEstimator::EtaEstimator(const Model* model)
-    : model_facts_(ModelFacts(model)) {}
+    : model_facts_(PlanFactsOf(model)) {}
 
 std::string EtaEstimator::ConfigurationKey(const pb::JobOptions& in) {
   pb::JobOptions o = NormalizeJobOptions(in);

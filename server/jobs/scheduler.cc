@@ -226,8 +226,9 @@ Status Scheduler::CheckCapacity(const std::string& tenant,
 }
 
 StatusOr<bool> Scheduler::Accept(JobRecord* record) {
+  const bool queued = record->job.state() == pb::QUEUED;
+  const CaptureShape shape = queued ? InputShape(record->job) : CaptureShape{};
   std::unique_lock<std::mutex> lock(mu_);
-  bool queued = record->job.state() == pb::QUEUED;
   // Quotas and the key are decided in the store's transaction: requests
   // racing past CheckCapacity cannot overshoot them.
   StoreQuotas quotas;
@@ -242,12 +243,10 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
   }
   if (queued && cluster_) {
     PublishState(*record, "accepted",
-                 eta_->EstimateJobSeconds(record->job.options(),
-                                          InputShape(record->job)));
+                 eta_->EstimateJobSeconds(record->job.options(), shape));
   } else if (queued) {
     queue_.push_back(record->job.id());
-    queued_options_[record->job.id()] = {record->job.options(),
-                                         InputShape(record->job)};
+    queued_options_[record->job.id()] = {record->job.options(), shape};
     metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     int position = 0;
     PublishState(*record, "accepted",
@@ -328,23 +327,30 @@ Status Scheduler::AdmitCost(const pb::JobOptions& options,
 }
 
 void Scheduler::Decorate(pb::Job* job) {
-  std::lock_guard<std::mutex> lock(mu_);
-  if (auto it = running_.find(job->id()); it != running_.end()) {
-    // Taken by a worker that has not published its first estimate yet.
-    const double live = it->second->live.eta_seconds();
-    job->set_eta_seconds(
-        live >= 0 ? live
-                  : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
-    *job->mutable_progress() = it->second->live.progress();
-  } else if (job->state() == pb::QUEUED) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (auto it = running_.find(job->id()); it != running_.end()) {
+      // Taken by a worker that has not published its first estimate yet.
+      const double live = it->second->live.eta_seconds();
+      job->set_eta_seconds(live >= 0 ? live
+                                     : eta_->EstimateJobSeconds(
+                                           job->options(), it->second->shape));
+      *job->mutable_progress() = it->second->live.progress();
+      return;
+    }
+    if (job->state() != pb::QUEUED) return;
     int position = 0;
-    double eta = QueuedEtaLocked(job->id(), &position);
-    // Not in the queue any more: a worker has just taken it.
-    job->set_eta_seconds(
-        eta >= 0 ? eta
-                 : eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
+    const double eta = QueuedEtaLocked(job->id(), &position);
     job->set_queue_position(position);
+    if (eta >= 0) {
+      job->set_eta_seconds(eta);
+      return;
+    }
   }
+  // Not in this server's queue (a replica's, or a worker has just taken
+  // it): its own run alone, the headers read without the lock.
+  job->set_eta_seconds(
+      eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
 }
 
 double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
@@ -416,7 +422,10 @@ void Scheduler::WorkerLoop() {
       if (stopping_ || draining_) return;
       id = queue_.front();
       queue_.pop_front();
-      queued_options_.erase(id);
+      if (auto q = queued_options_.find(id); q != queued_options_.end()) {
+        run->shape = q->second.shape;
+        queued_options_.erase(q);
+      }
       running_[id] = run;
       metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     }
@@ -525,6 +534,7 @@ void Scheduler::ClusterWorkerLoop() {
       LogJob(spdlog::level::warn, id, "{}", s.ToString());
     }
     auto run = std::make_shared<RunningJob>();
+    run->shape = InputShape(r.job);
     {
       std::lock_guard<std::mutex> lock(mu_);
       running_[id] = run;
@@ -573,8 +583,7 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
         1000);
   }
   RefreshGauges();
-  double estimate =
-      eta_->EstimateJobSeconds(r.job.options(), InputShape(r.job));
+  double estimate = eta_->EstimateJobSeconds(r.job.options(), run->shape);
   run->live.set_eta_seconds(estimate);
   PublishState(r, "running (attempt " + std::to_string(r.job.attempts()) + ")",
                estimate);

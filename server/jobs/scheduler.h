@@ -71,6 +71,7 @@ class Scheduler {
     bool deleted = false;
     bool lease_lost = false;  // shared store: another replica may run it
     LiveProgress live;        // ETA and stage, for GetJob and ListJobs
+    CaptureShape shape;       // of its upload, read once (InputShape)
   };
 
   void WorkerLoop();
@@ -93,6 +94,7 @@ class Scheduler {
   double QueuedEtaLocked(const std::string& id, int* position) const;
   // The shape of `job`'s committed upload (the plan of an unseen
   // configuration reads its photo size).
+  // Reads the upload's image headers: call without mu_ held, once a job.
   CaptureShape InputShape(const pb::Job& job) const;
   int64_t CountQueued() const;
 

@@ -240,39 +240,6 @@ TEST(FitLoop, CancellationStopsBeforeTheNextStep) {
   EXPECT_EQ(bowl.calls, 7);
 }
 
-TEST(FitLoop, ResumesFromItsCheckpoint) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("mg_fit_ckpt_" + std::to_string(::getpid()) + ".pt");
-  std::filesystem::remove(path);
-  // Uninterrupted reference run.
-  Bowl ref;
-  auto ref_problem = ref.Problem();
-  FitContext ref_ctx;
-  ASSERT_TRUE(RunFit(ref_problem, Settings(40), ref_ctx).ok());
-
-  // Interrupted at 25 (checkpoint at 20), then resumed.
-  Bowl first;
-  auto p1 = first.Problem();
-  CancelToken token;
-  CancelAt sink(&token, 25);
-  FitContext c1;
-  c1.cancel = &token;
-  c1.progress = &sink;
-  auto s = Settings(40);
-  s.checkpoint_path = path.string();
-  s.checkpoint_every = 10;
-  ASSERT_FALSE(RunFit(p1, s, c1).ok());
-
-  Bowl second;
-  auto p2 = second.Problem();
-  FitContext c2;
-  auto out = RunFit(p2, s, c2);
-  ASSERT_TRUE(out.ok());
-  EXPECT_EQ(second.calls, 20 + 1);  // steps 21..40, then a final evaluation
-  EXPECT_TRUE(torch::allclose(second.x, ref.x, 1e-6, 1e-7));
-  std::filesystem::remove(path);
-}
-
 // Cancels at `at`; step `slow` takes seconds (a 1024^2 refinement step).
 class SlowStepThenCancel : public CancelAt {
  public:
@@ -288,29 +255,54 @@ class SlowStepThenCancel : public CancelAt {
   int slow_;
 };
 
-TEST(FitLoop, SlowStepsAreCheckpointedByTimeAsWell) {
+struct Resumed {
+  int calls = 0;  // loss evaluations of the resumed run
+  torch::Tensor x;
+};
+
+// Runs 40 steps of `s` with a checkpoint file until `sink` cancels `token`,
+// then again in a fresh problem, which resumes from the checkpoint.
+Resumed InterruptThenResume(FitSettings s, CancelAt* sink, CancelToken* token) {
   const auto path = std::filesystem::temp_directory_path() /
-                    ("mg_fit_slow_" + std::to_string(::getpid()) + ".pt");
+                    ("mg_fit_ckpt_" + std::to_string(::getpid()) + ".pt");
   std::filesystem::remove(path);
+  s.checkpoint_path = path.string();
   Bowl first;
   auto p1 = first.Problem();
-  CancelToken token;
-  SlowStepThenCancel sink(&token, 3, 5);
   FitContext c1;
-  c1.cancel = &token;
-  c1.progress = &sink;
-  auto s = Settings(40);
-  s.checkpoint_path = path.string();
-  s.checkpoint_every = 1000;  // never by count in this run
-  ASSERT_FALSE(RunFit(p1, s, c1).ok());
-
+  c1.cancel = token;
+  c1.progress = sink;
+  EXPECT_FALSE(RunFit(p1, s, c1).ok());
   Bowl second;
   auto p2 = second.Problem();
   FitContext c2;
-  ASSERT_TRUE(RunFit(p2, s, c2).ok());
-  // Saved after the slow step 3 (over 5 s since the start): steps 4..40.
-  EXPECT_EQ(second.calls, 37 + 1);
+  EXPECT_TRUE(RunFit(p2, s, c2).ok());
   std::filesystem::remove(path);
+  return {second.calls, second.x};
+}
+
+TEST(FitLoop, ResumesFromItsCheckpoint) {
+  Bowl ref;  // uninterrupted
+  auto ref_problem = ref.Problem();
+  FitContext ref_ctx;
+  ASSERT_TRUE(RunFit(ref_problem, Settings(40), ref_ctx).ok());
+  // Interrupted at 25 (checkpoint at 20), then resumed.
+  CancelToken token;
+  CancelAt sink(&token, 25);
+  auto s = Settings(40);
+  s.checkpoint_every = 10;
+  const Resumed second = InterruptThenResume(s, &sink, &token);
+  EXPECT_EQ(second.calls, 20 + 1);  // steps 21..40, then a final evaluation
+  EXPECT_TRUE(torch::allclose(second.x, ref.x, 1e-6, 1e-7));
+}
+
+TEST(FitLoop, SlowStepsAreCheckpointedByTimeAsWell) {
+  CancelToken token;
+  SlowStepThenCancel sink(&token, 3, 5);
+  auto s = Settings(40);
+  s.checkpoint_every = 1000;  // never by count in this run
+  // Saved after the slow step 3 (over 5 s since the start): steps 4..40.
+  EXPECT_EQ(InterruptThenResume(s, &sink, &token).calls, 37 + 1);
 }
 
 }  // namespace

@@ -53,12 +53,9 @@ TEST(Durability, AcceptedUploadsAndResultsAreSyncedToDisk) {
   unsetenv("MG_FSYNC_LOG");
   ASSERT_TRUE(started) << server.log_path();
   auto stub = server.Stub();
-  pb::SubmitHeader header;
-  *header.mutable_options() = PerPixel(2, 32);
   pb::Job job;
   ASSERT_TRUE(
-      SubmitFiles(stub.get(), header, ReadFolder(root + "/capture"), &job)
-          .ok());
+      SubmitCapture(stub.get(), root + "/capture", PerPixel(2, 32), &job).ok());
 
   // Read at once: what the reply promised must already be on disk, every
   // input file and every directory entry down to it.

@@ -142,11 +142,10 @@ TEST_F(EndToEnd, ConcurrentSubmissionsAllSucceed) {
 
 TEST_F(EndToEnd, LateWatcherGetsHistoryThenEnd) {
   auto stub = server_->Stub();
-  pb::SubmitHeader header;
-  *header.mutable_options() = PerPixel(kIterations, kSize);
-  header.mutable_options()->set_seed(7);
+  pb::JobOptions options = PerPixel(kIterations, kSize);
+  options.set_seed(7);
   pb::Job job;
-  ASSERT_TRUE(SubmitFiles(stub.get(), header, ReadFolder(capture_), &job).ok());
+  ASSERT_TRUE(SubmitCapture(stub.get(), capture_, options, &job).ok());
   ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));
 
   // Two watchers joining after the end both see the whole history, in order.

@@ -271,6 +271,13 @@ std::map<std::string, std::string> ReadFolder(const std::string& dir) {
   return files;
 }
 
+grpc::Status SubmitCapture(pb::MaterialGan::Stub* stub, const std::string& dir,
+                           const pb::JobOptions& options, pb::Job* job) {
+  pb::SubmitHeader header;
+  *header.mutable_options() = options;
+  return SubmitFiles(stub, header, ReadFolder(dir), job);
+}
+
 pb::JobOptions PerPixel(int iterations, int resolution) {
   pb::JobOptions o;
   o.set_method(pb::PERPIXEL);

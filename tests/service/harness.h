@@ -51,6 +51,16 @@ class ServerProcess {
   pid_t pid_ = -1;
 };
 
+// Sets the job runner's test fault (MG_FAULT_INJECTION,
+// server/jobs/job_runner.cc) for the servers started in its scope.
+class ScopedFault {
+ public:
+  explicit ScopedFault(const char* fault) {
+    setenv("MG_FAULT_INJECTION", fault, 1);
+  }
+  ~ScopedFault() { unsetenv("MG_FAULT_INJECTION"); }
+};
+
 struct ClientResult {
   int exit_code = -1;
   std::string out, err;
@@ -75,6 +85,9 @@ grpc::Status SubmitFiles(pb::MaterialGan::Stub* stub, pb::SubmitHeader header,
                          pb::Job* job, const std::string& token = "");
 // Reads every file of a capture folder into name -> bytes.
 std::map<std::string, std::string> ReadFolder(const std::string& dir);
+// Uploads the capture folder `dir` with `options` (SubmitFiles).
+grpc::Status SubmitCapture(pb::MaterialGan::Stub* stub, const std::string& dir,
+                           const pb::JobOptions& options, pb::Job* job);
 pb::JobOptions PerPixel(int iterations, int resolution);
 
 // Polls GetJob until `pred` holds or `seconds` pass.

@@ -30,12 +30,9 @@ TEST(Metrics, ExposedAndValidByPromtool) {
 
   // Run one job so histograms and counters have samples too.
   auto stub = server.Stub();
-  pb::SubmitHeader header;
-  *header.mutable_options() = PerPixel(5, 32);
   pb::Job job;
   ASSERT_TRUE(
-      SubmitFiles(stub.get(), header, ReadFolder(root + "/capture"), &job)
-          .ok());
+      SubmitCapture(stub.get(), root + "/capture", PerPixel(5, 32), &job).ok());
   ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));
 
   auto res = http.Get("/metrics");

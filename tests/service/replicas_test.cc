@@ -154,35 +154,30 @@ TEST_F(Replicas, AKilledReplicasJobFinishesOnAnother) {
 
 TEST_F(Replicas, ACrashLoopIsQuarantinedWhenItsLeaseExpires) {
   // As RunHardening.CrashLoopIsQuarantinedAtStartUp on the embedded store:
-  // marks only after decoding, so every run after the first dies without
-  // advancing. Each run is a new replica; the next one takes the expired
-  // lease over.
+  // the job kills its server right after decoding, every run, so runs 2
+  // and 3 die without advancing. Each run is a new replica; the next one
+  // takes the expired lease over.
   auto replica = [&](const std::string& name) {
     return std::make_unique<ServerProcess>(
         root_ + "/data",
         std::vector<std::string>{"--store", url_, "--replica", name,
                                  "--lease-seconds", kLeaseSeconds, "--workers",
-                                 "1", "--max-crashes", "2",
-                                 "--checkpoint-seconds", "3600"},
+                                 "1", "--max-crashes", "2"},
         root_ + "/" + name + ".log");
   };
   std::string id;
-  for (int run = 1; run <= 3; ++run) {
-    const std::string name = "r" + std::to_string(run);
-    auto server = replica(name);
-    ASSERT_TRUE(server->Start()) << server->log_path();
-    if (id.empty()) id = Submit(server.get(), kEndless, 1).id();
-    pb::Job last;
-    ASSERT_TRUE(
-        WaitForState(server->Stub().get(), id, pb::RUNNING, 30, &last) &&
-        last.replica() == name)
-        << "run " << run << ": " << pb::JobState_Name(last.state()) << " on "
-        << last.replica() << " " << last.error();
-    EXPECT_EQ(last.crashes(), std::max(0, run - 2)) << "run " << run;
-    // Past the claim (BeginRun follows it); the first run also decodes.
-    std::this_thread::sleep_for(
-        std::chrono::milliseconds(run == 1 ? 1000 : 300));
-    server->Kill9();
+  {
+    ScopedFault fault("sigkill");
+    for (int run = 1; run <= 3; ++run) {
+      auto server = replica("r" + std::to_string(run));
+      if (run == 1) {
+        ASSERT_TRUE(server->Start()) << server->log_path();
+        id = Submit(server.get(), kEndless, 1).id();
+      } else {
+        server->Start();  // it may claim the job and die before it serves
+      }
+      ASSERT_TRUE(server->DiesWithin(60)) << "run " << run;
+    }
   }
   auto survivor = replica("last");
   ASSERT_TRUE(survivor->Start()) << survivor->log_path();

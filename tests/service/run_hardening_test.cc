@@ -76,16 +76,6 @@ class RunHardening : public ::testing::Test {
   std::map<std::string, std::string> files_;
 };
 
-// Sets the job runner's test fault (server/jobs/job_runner.cc) for the
-// servers started in its scope.
-class ScopedFault {
- public:
-  explicit ScopedFault(const char* fault) {
-    setenv("MG_FAULT_INJECTION", fault, 1);
-  }
-  ~ScopedFault() { unsetenv("MG_FAULT_INJECTION"); }
-};
-
 TEST_F(RunHardening, ThrowInsideJobFailsItAndServerKeepsServing) {
   for (const char* fault : {"throw", "bad_alloc"}) {
     SCOPED_TRACE(fault);

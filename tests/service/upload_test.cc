@@ -41,10 +41,8 @@ TEST(Upload, FilesOfSeveralChunksArriveWhole) {
             std::to_string(total));
 
   auto stub = server.Stub();
-  pb::SubmitHeader header;
-  *header.mutable_options() = PerPixel(1, 32);
   pb::Job job;
-  grpc::Status s = SubmitFiles(stub.get(), header, ReadFolder(capture), &job);
+  grpc::Status s = SubmitCapture(stub.get(), capture, PerPixel(1, 32), &job);
   ASSERT_TRUE(s.ok()) << s.error_message();
   EXPECT_EQ(job.input_bytes(), total);
   fs::remove_all(root);

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "core/engine/json_writer.h"
+#include "core/engine/model.h"
 #include "core/engine/optim/reconstruct.h"
 
 namespace mg {
@@ -85,6 +86,7 @@ PlanStage LatentStage(const ReconstructOptions& o, const PlanFacts& f,
   s.resolution = f.generator_resolution;
   s.optimizer = o.optimizer;
   s.lr = o.lr;
+  s.adam_beta1 = o.adam_beta1;
   s.schedule = o.schedule;
   s.loss.vgg = f.has_vgg && o.vgg_weight > 0;
   s.loss.vgg_weight = s.loss.vgg ? o.vgg_weight : 0;
@@ -244,6 +246,16 @@ std::vector<int> RefineResolutions(const std::vector<int>& requested,
   return out;
 }
 
+PlanFacts PlanFactsOf(const Model* model) {
+  PlanFacts f;
+  f.has_generator = model && model->generator;
+  if (f.has_generator)
+    f.generator_resolution = model->generator->architecture().resolution;
+  f.has_vgg = model && model->vgg;
+  f.has_specular_files = model && model->has_specular_start();
+  return f;
+}
+
 StatusOr<ReconstructionPlan> BuildPlan(const ReconstructOptions& o,
                                        const PlanFacts& f) {
   ReconstructionPlan plan;
@@ -338,6 +350,7 @@ std::string ReconstructionPlan::ToJson() const {
         .Add("resolution", s.resolution)
         .Add("optimizer", OptimizerName(s.optimizer))
         .Add("lr", s.lr)
+        .Add("adam_beta1", s.adam_beta1)
         .Add("lr_decay", LrDecayName(s.lr_decay))
         .Add("lr_final", s.lr * s.lr_final)
         .Add("warmup_steps", s.warmup_steps)
