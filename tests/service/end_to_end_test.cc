@@ -150,14 +150,10 @@ TEST_F(EndToEnd, LateWatcherGetsHistoryThenEnd) {
 
   // Two watchers joining after the end both see the whole history, in order.
   for (int watcher = 0; watcher < 2; ++watcher) {
-    auto ctx = Context();
-    pb::WatchJobRequest req;
-    req.set_id(job.id());
-    auto reader = stub->WatchJob(ctx.get(), req);
-    std::vector<pb::JobEvent> events;
-    pb::JobEvent e;
-    while (reader->Read(&e)) events.push_back(e);
-    ASSERT_TRUE(reader->Finish().ok());
+    grpc::Status status;
+    const std::vector<pb::JobEvent> events =
+        WatchAll(stub.get(), job.id(), &status);
+    ASSERT_TRUE(status.ok());
     ASSERT_GE(events.size(), 3u);
     // A finished job's history is its archive (server/events/
     // event_archive.h): every event but the steps, with their own numbers.

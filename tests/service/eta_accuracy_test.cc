@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "tests/service/harness.h"
+#include "tests/service/job_results.h"
 
 namespace mg::testing {
 namespace {
@@ -34,14 +35,10 @@ struct EtaSample {
 // run and every change of stage.
 std::vector<EtaSample> RecordEtas(pb::MaterialGan::Stub* stub,
                                   const pb::Job& accepted) {
-  auto ctx = Context();
-  pb::WatchJobRequest request;
-  request.set_id(accepted.id());
-  auto reader = stub->WatchJob(ctx.get(), request);
-  std::vector<pb::JobEvent> events;
-  pb::JobEvent e;
-  while (reader->Read(&e)) events.push_back(e);
-  EXPECT_TRUE(reader->Finish().ok());
+  grpc::Status status;
+  const std::vector<pb::JobEvent> events =
+      WatchAll(stub, accepted.id(), &status);
+  EXPECT_TRUE(status.ok());
   EXPECT_FALSE(events.empty());
   if (events.empty()) return {};
   EXPECT_EQ(events.back().state(), pb::SUCCEEDED);
