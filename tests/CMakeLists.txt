@@ -61,3 +61,9 @@ foreach(dir ${MG_TEST_DIRS})
     endif()
   endif()
 endforeach()
+
+# scripts/mutate's list stays current: every edit still applies to this tree
+# and every test it names exists (the mutation run itself is by hand).
+add_test(NAME MutationList.EveryEntryAppliesAndNamesRealTests
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/mutate --check
+                 ${CMAKE_BINARY_DIR})

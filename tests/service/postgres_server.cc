@@ -141,4 +141,9 @@ std::string PostgresServer::NewDatabase() {
 
 bool PostgresServer::Restart() { return Ctl("restart -m fast"); }
 
+bool PostgresSkipAllowed() {
+  const char* allow = std::getenv("MG_ALLOW_NO_POSTGRES");
+  return allow != nullptr && std::string(allow) == "1";
+}
+
 }  // namespace mg::testing

@@ -32,12 +32,23 @@ class PostgresServer {
 // The directory of PostgreSQL's programs, or "" when it is not installed.
 std::string PostgresBinDir();
 
+// Whether MG_ALLOW_NO_POSTGRES=1 lets MG_REQUIRE_POSTGRES skip.
+bool PostgresSkipAllowed();
+
 }  // namespace mg::testing
 
-// Skips the test, naming why, where PostgreSQL cannot run here.
-#define MG_REQUIRE_POSTGRES(server)                                  \
-  do {                                                               \
-    std::string why_;                                                \
-    server = ::mg::testing::PostgresServer::Start(&why_);            \
-    if (!server) GTEST_SKIP() << "PostgreSQL unavailable: " << why_; \
+// Starts `server` or fails the test, naming why: the suite installs
+// PostgreSQL itself (scripts/setup), so a missing one is a broken set-up, in
+// ctest and when a test binary runs alone. MG_ALLOW_NO_POSTGRES=1 skips
+// instead, for a developer machine without it.
+#define MG_REQUIRE_POSTGRES(server)                                    \
+  do {                                                                 \
+    std::string why_;                                                  \
+    server = ::mg::testing::PostgresServer::Start(&why_);              \
+    if (!server) {                                                     \
+      if (::mg::testing::PostgresSkipAllowed())                        \
+        GTEST_SKIP() << "PostgreSQL unavailable: " << why_;            \
+      FAIL() << "PostgreSQL unavailable: " << why_                     \
+             << " (MG_ALLOW_NO_POSTGRES=1 skips these tests instead)"; \
+    }                                                                  \
   } while (0)
