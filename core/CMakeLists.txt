@@ -16,4 +16,18 @@ if(NOT MG_ENGINE_ONLY)
                         nlohmann_json::nlohmann_json spdlog::spdlog
                         PkgConfig::APRILTAG)
   target_precompile_headers(mg_io REUSE_FROM mg_engine)
+
+  # Glue code (tests, the tools' command lines) spends its compile time
+  # optimising gtest, gRPC and CLI11 templates, not engine math, which stays
+  # -O3 in the libraries: at -O1 a test file compiles in about half the time
+  # (docs/testing.md, "Build time"). It needs a LibTorch PCH of its own: GCC
+  # uses a PCH only at the -O level it was built with.
+  add_library(mg_glue_pch STATIC ${CMAKE_CURRENT_SOURCE_DIR}/glue_pch.cc)
+  target_link_libraries(mg_glue_pch PRIVATE mg_engine)
+  target_compile_options(mg_glue_pch PRIVATE -O1)
+  target_precompile_headers(mg_glue_pch PRIVATE <torch/torch.h>)
+  function(mg_compile_as_glue target)
+    target_compile_options(${target} PRIVATE -O1)
+    target_precompile_headers(${target} REUSE_FROM mg_glue_pch)
+  endfunction()
 endif()

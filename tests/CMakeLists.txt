@@ -38,7 +38,7 @@ foreach(dir ${MG_TEST_DIRS})
         target_compile_definitions(test_${area} PRIVATE
                                    MG_FSYNC_LOG_LIB="$<TARGET_FILE:mg_fsync_log>")
       endif()
-      target_precompile_headers(test_${area} REUSE_FROM mg_engine)
+      mg_compile_as_glue(test_${area})
       if(MG_TEST_TOOLS_${area})
         add_dependencies(test_${area} ${MG_TEST_TOOLS_${area}})
       endif()

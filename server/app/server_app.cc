@@ -25,6 +25,7 @@
 #include "server/events/event_hub.h"
 #include "server/events/event_log.h"
 #include "server/jobs/eta.h"
+#include "server/jobs/eta_calibration.h"
 #include "server/jobs/job_runner.h"
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
@@ -241,6 +242,21 @@ int RunServer(const ServerConfig& config) {
         });
   }
   EtaEstimator eta(model.get());
+  // This machine's step times before the first job's ETA
+  // (server/jobs/eta_calibration.h).
+  if (auto timed = CalibrateStepTimes(model.get(), &eta); timed.ok()) {
+    spdlog::info(
+        "ETA calibration: a per-pixel step takes {:.3f} s at 256^2{} (timed "
+        "in {:.1f} s)",
+        timed->perpixel_step_s,
+        model ? fmt::format(", a materialgan step {:.3f} s",
+                            timed->materialgan_step_s)
+              : "",
+        timed->seconds);
+  } else {
+    spdlog::warn("ETA calibration failed, first estimates use priors: {}",
+                 timed.status().ToString());
+  }
   JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds,
                    config.preview_resolution);
   Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,
