@@ -6,7 +6,8 @@
 # client tests' golden text.
 set(MG_CLIENT_LIB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/job_format.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/transfer_progress.cc)
+    ${CMAKE_CURRENT_SOURCE_DIR}/transfer_progress.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/error_details.cc)
 add_library(mg_client STATIC ${MG_CLIENT_LIB_SOURCES})
 target_link_libraries(mg_client PRIVATE mg_proto nlohmann_json::nlohmann_json)
 target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)

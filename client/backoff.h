@@ -15,8 +15,9 @@ class Backoff {
         initial_s_(initial_s),
         max_s_(max_s),
         next_s_(initial_s) {}
-  // Sleeps before another try of a call that ended with `status`; false when
-  // the status is not worth retrying or the attempts are spent.
+  // Sleeps before another try of a call that ended with `status` (at least
+  // its RetryInfo delay); false when the status is not worth retrying (not
+  // UNAVAILABLE and without RetryInfo) or the attempts are spent.
   bool Retry(const grpc::Status& status);
   // The call made progress: later failures start from the shortest wait.
   void Reset() { next_s_ = initial_s_; }

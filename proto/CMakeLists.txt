@@ -3,7 +3,9 @@
 # "proto/materialgan/v1/materialgan.grpc.pb.h".
 set(MG_PROTO_FILES
     materialgan/v1/materialgan.proto
-    grpc/health/v1/health.proto)
+    grpc/health/v1/health.proto
+    google/rpc/status.proto
+    google/rpc/error_details.proto)
 set(MG_PROTO_OUT ${CMAKE_BINARY_DIR}/proto)
 find_program(MG_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 

@@ -1,4 +1,8 @@
-// mg::Status <-> grpc::Status: the codes share their numbering.
+// mg::Status -> grpc::Status: the codes share their numbering, and every
+// non-OK status leaves with a google.rpc.Status in its binary error details
+// (grpc-status-details-bin) holding an ErrorInfo with its reason
+// (server/util/error_reason.h), a RetryInfo when retrying helps and a
+// BadRequest when request fields were wrong.
 #pragma once
 
 #include <grpcpp/support/status.h>
@@ -7,9 +11,9 @@
 
 namespace mg::server {
 
-inline grpc::Status ToGrpc(const Status& s) {
-  if (s.ok()) return grpc::Status::OK;
-  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), s.message());
-}
+// ErrorInfo.domain of every reason.
+inline constexpr char kErrorDomain[] = "mgserve.materialgan.v1";
+
+grpc::Status ToGrpc(const Status& s);
 
 }  // namespace mg::server

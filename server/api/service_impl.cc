@@ -26,6 +26,7 @@
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
+#include "server/util/error_reason.h"
 #include "server/util/files.h"
 
 namespace mg::server {
@@ -97,18 +98,21 @@ grpc::Status MaterialGanService::Handle(const char* method,
   if (!s.ok() && s.code() != StatusCode::kCancelled) {
     fields.code = code;
     ScopedLogFields code_scope(fields);
-    spdlog::info("{}", s.message());
+    spdlog::info("{} ({})", HumanMessage(s), InfoOf(DetailOf(s).reason).name);
   }
   return ToGrpc(s);
 }
 
 StatusOr<JobRecord> MaterialGanService::OwnedJob(const std::string& tenant,
                                                  const std::string& id) {
-  if (id.empty()) return InvalidArgumentError("job id is empty");
+  if (id.empty()) return FieldError("id", "job id is empty");
   MG_ASSIGN_OR_RETURN(JobRecord r, d_.store->Get(id));
   // The same answer as for an id that does not exist: other tenants' job
   // ids are not revealed.
-  if (r.tenant != tenant) return NotFoundError("job " + id + " not found");
+  if (r.tenant != tenant) {
+    return Refusal(Reason::kNotFound, "job " + id + " not found",
+                   {{"job_id", id}});
+  }
   return r;
 }
 
@@ -153,7 +157,8 @@ Status MaterialGanService::Submit(
   const pb::SubmitHeader header = request.header();
   MG_RETURN_IF_ERROR(ValidateJobOptions(header.options()));
   if (NeedsModel(header.options()) && d_.model_fingerprint.empty()) {
-    return FailedPreconditionError(
+    return Refusal(
+        Reason::kModelMissing,
         "method materialgan needs a model and this server has none (start "
         "mgserver with --model); or submit with method perpixel");
   }
@@ -168,7 +173,7 @@ Status MaterialGanService::Submit(
     for (const pb::FileInfo& f : header.files()) photos.push_back(f.name());
     Status s = ValidateRegistrationOptions(
         photos, RegistrationOptionsFor(header.raw_photos()));
-    if (!s.ok()) return InvalidArgumentError("raw_photos: " + s.message());
+    if (!s.ok()) return FieldError("raw_photos", "raw_photos: " + s.message());
   }
   // Photos sent bound the views either way (registration may drop some;
   // the job checks again with the registered count).
@@ -236,7 +241,8 @@ Status MaterialGanService::Submit(
     return OkStatus();
   };
   if (holder) return answer_holder(*holder);
-  MG_RETURN_IF_ERROR(CheckUploadedFiles(header, staging));
+  MG_RETURN_IF_ERROR(
+      WithReason(CheckUploadedFiles(header, staging), Reason::kInvalidCapture));
 
   JobRecord r;
   r.tenant = tenant;
@@ -365,7 +371,7 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
                                           pb::ListJobsResponse* reply) {
   return Handle("ListJobs", ctx, [&](const std::string& tenant) -> Status {
     int size = request->page_size();
-    if (size < 0) return InvalidArgumentError("page_size must be >= 0");
+    if (size < 0) return FieldError("page_size", "page_size must be >= 0");
     if (size == 0) size = kDefaultPageSize;
     size = std::min(size, kMaxPageSize);
     JobQuery q;
@@ -374,8 +380,8 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
       q.states = {request->state_filter()};
     }
     if (!pb::JobView_IsValid(request->view())) {
-      return InvalidArgumentError("view: unknown value " +
-                                  std::to_string(request->view()));
+      return FieldError(
+          "view", "view: unknown value " + std::to_string(request->view()));
     }
     q.label = request->label_filter();
     q.updated_after_ms = request->updated_after_unix_ms();
@@ -383,7 +389,8 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
       try {
         q.before_seq = std::stoll(request->page_token());
       } catch (const std::exception&) {
-        return InvalidArgumentError("page_token is not one this server gave");
+        return FieldError("page_token",
+                          "page_token is not one this server gave");
       }
     }
     q.limit = size + 1;
@@ -427,9 +434,12 @@ Status MaterialGanService::Download(grpc::ServerContext* ctx,
                                     const JobRecord& record, bool final_only,
                                     grpc::ServerWriter<pb::FileChunk>* writer) {
   if (record.job.state() != pb::SUCCEEDED) {
-    return FailedPreconditionError("job " + record.job.id() + " is " +
-                                   StateName(record.job.state()) +
-                                   "; results exist once it has SUCCEEDED");
+    return Refusal(Reason::kJobNotSucceeded,
+                   "job " + record.job.id() + " is " +
+                       StateName(record.job.state()) +
+                       "; results exist once it has SUCCEEDED",
+                   {{"job_id", record.job.id()},
+                    {"state", StateName(record.job.state())}});
   }
   const std::string root =
       PathsFor(d_.config->data_dir, record.job.id()).output;
@@ -442,8 +452,10 @@ Status MaterialGanService::Download(grpc::ServerContext* ctx,
     files.push_back(it->path());
   }
   if (ec || files.empty()) {
-    return DataLossError("results of job " + record.job.id() +
-                         " are missing on the server");
+    return Refusal(
+        Reason::kResultsMissing,
+        "results of job " + record.job.id() + " are missing on the server",
+        {{"job_id", record.job.id()}});
   }
   std::sort(files.begin(), files.end());
   std::string buffer(kDownloadChunk, '\0');
@@ -523,18 +535,21 @@ UploadGate::Limits MaterialGanService::UploadGateLimits(const ServerConfig& c) {
 }
 
 Status MaterialGanService::UploadIdleError() const {
-  return Status(StatusCode::kDeadlineExceeded,
-                "the upload sent nothing for " +
-                    std::to_string(d_.config->upload_idle_timeout_s) +
-                    " s (--upload-idle-timeout) and was dropped");
+  const double timeout_s = d_.config->upload_idle_timeout_s;
+  return Refusal(Reason::kDeadlineExceeded,
+                 "the upload sent nothing for " + std::to_string(timeout_s) +
+                     " s (--upload-idle-timeout) and was dropped",
+                 {{"limit", "--upload-idle-timeout"},
+                  {"limit_value", std::to_string(timeout_s)}});
 }
 
 Status MaterialGanService::KeyTakenError(const JobRecord& holder) {
-  return Status(StatusCode::kAlreadyExists,
-                "idempotency_key '" + holder.idempotency_key +
-                    "' already names job " + holder.job.id() +
-                    ", submitted with other options, files or label; use a "
-                    "new key for a new request");
+  return Refusal(Reason::kAlreadyExists,
+                 "idempotency_key '" + holder.idempotency_key +
+                     "' already names job " + holder.job.id() +
+                     ", submitted with other options, files or label; use a "
+                     "new key for a new request",
+                 {{"field", "idempotency_key"}, {"job_id", holder.job.id()}});
 }
 
 }  // namespace mg::server

@@ -11,6 +11,7 @@
 
 #include "server/jobs/job_options.h"
 #include "server/upload/image_header.h"
+#include "server/util/error_reason.h"
 
 namespace mg::server {
 
@@ -62,11 +63,13 @@ int64_t PhysicalMemoryBytes() {
 
 Status OverCap(const std::string& option, int64_t value, int64_t cap,
                const std::string& flag) {
-  return ResourceExhaustedError("options." + option + " " +
-                                std::to_string(value) +
-                                " is over this "
-                                "server's limit " +
-                                std::to_string(cap) + " (" + flag + ")");
+  ErrorMetadata metadata = LimitMetadata(flag, cap, value);
+  metadata.emplace_back("field", "options." + option);
+  return Refusal(Reason::kOptionOverLimit,
+                 "options." + option + " " + std::to_string(value) +
+                     " is over this server's limit " + std::to_string(cap) +
+                     " (" + flag + ")",
+                 std::move(metadata));
 }
 
 }  // namespace
@@ -158,26 +161,34 @@ Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
   }
   if (limits.limit_time_budget_s > 0 &&
       options.time_budget_s() > limits.limit_time_budget_s) {
-    return ResourceExhaustedError("options.time_budget_s " +
-                                  std::to_string(options.time_budget_s()) +
-                                  " is over this server's limit " +
-                                  std::to_string(limits.limit_time_budget_s) +
-                                  " s (--limit-time-budget)");
+    return Refusal(Reason::kOptionOverLimit,
+                   "options.time_budget_s " +
+                       std::to_string(options.time_budget_s()) +
+                       " is over this server's limit " +
+                       std::to_string(limits.limit_time_budget_s) +
+                       " s (--limit-time-budget)",
+                   {{"limit", "--limit-time-budget"},
+                    {"limit_value", std::to_string(limits.limit_time_budget_s)},
+                    {"value", std::to_string(options.time_budget_s())},
+                    {"field", "options.time_budget_s"}});
   }
   if (limits.max_job_memory > 0) {
     const CostEstimate cost = EstimateJobCost(options, shape, model);
     if (cost.peak_bytes > limits.max_job_memory) {
-      return ResourceExhaustedError(
+      return Refusal(
+          Reason::kJobMemory,
           "the job would need about " + FormatBytes(cost.peak_bytes) +
-          " of memory at its peak (stage " + cost.peak_stage + ", " +
-          std::to_string(shape.views) + " views" +
-          (shape.photo_side > 0
-               ? " of " + std::to_string(shape.photo_side) + " px"
-               : "") +
-          "; options.working_resolution and options.refine_resolutions "
-          "set it), over this server's limit of " +
-          FormatBytes(limits.max_job_memory) +
-          " per job (--max-job-memory); use lower resolutions");
+              " of memory at its peak (stage " + cost.peak_stage + ", " +
+              std::to_string(shape.views) + " views" +
+              (shape.photo_side > 0
+                   ? " of " + std::to_string(shape.photo_side) + " px"
+                   : "") +
+              "; options.working_resolution and options.refine_resolutions "
+              "set it), over this server's limit of " +
+              FormatBytes(limits.max_job_memory) +
+              " per job (--max-job-memory); use lower resolutions",
+          LimitMetadata("--max-job-memory", limits.max_job_memory,
+                        cost.peak_bytes));
     }
   }
   return OkStatus();

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "server/util/error_reason.h"
+
 namespace mg::server {
 
 namespace {
@@ -10,36 +12,41 @@ bool PowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
 
 Status ValidateJobOptions(const pb::JobOptions& o) {
   if (!pb::Method_IsValid(o.method())) {
-    return InvalidArgumentError("options.method: unknown value " +
-                                std::to_string(o.method()));
+    return FieldError("options.method", "options.method: unknown value " +
+                                            std::to_string(o.method()));
   }
   if (!pb::InitMode_IsValid(o.init())) {
-    return InvalidArgumentError("options.init: unknown value " +
-                                std::to_string(o.init()));
+    return FieldError("options.init", "options.init: unknown value " +
+                                          std::to_string(o.init()));
   }
   if (o.iterations() < 0 || o.iterations() > kMaxIterations) {
-    return InvalidArgumentError(
+    return FieldError(
+        "options.iterations",
         "options.iterations must be in [0, " + std::to_string(kMaxIterations) +
-        "] (0 = adaptive), got " + std::to_string(o.iterations()));
+            "] (0 = adaptive), got " + std::to_string(o.iterations()));
   }
   if (o.max_iterations() < 0 || o.max_iterations() > kMaxIterations) {
-    return InvalidArgumentError("options.max_iterations must be in [0, " +
-                                std::to_string(kMaxIterations) + "]");
+    return FieldError("options.max_iterations",
+                      "options.max_iterations must be in [0, " +
+                          std::to_string(kMaxIterations) + "]");
   }
   if (o.refine_iterations() < 0 || o.refine_iterations() > kMaxIterations) {
-    return InvalidArgumentError("options.refine_iterations must be >= 0");
+    return FieldError("options.refine_iterations",
+                      "options.refine_iterations must be >= 0");
   }
   if (!(o.time_budget_s() >= 0) || !std::isfinite(o.time_budget_s())) {
-    return InvalidArgumentError(
-        "options.time_budget_s must be a finite number >= 0");
+    return FieldError("options.time_budget_s",
+                      "options.time_budget_s must be a finite number >= 0");
   }
   if (o.working_resolution() != 0 &&
-      (!PowerOfTwo(o.working_resolution()) || o.working_resolution() < kMinResolution ||
+      (!PowerOfTwo(o.working_resolution()) ||
+       o.working_resolution() < kMinResolution ||
        o.working_resolution() > kMaxResolution)) {
-    return InvalidArgumentError(
+    return FieldError(
+        "options.working_resolution",
         "options.working_resolution must be a power of two in [8, 8192], "
         "got " +
-        std::to_string(o.working_resolution()));
+            std::to_string(o.working_resolution()));
   }
   // [0] alone asks for no refinement; empty = up to the photos' size.
   const bool no_refinement =
@@ -48,29 +55,31 @@ Status ValidateJobOptions(const pb::JobOptions& o) {
   for (int r : o.refine_resolutions()) {
     if (no_refinement) break;
     if (!PowerOfTwo(r) || r <= previous || r > kMaxResolution) {
-      return InvalidArgumentError(
+      return FieldError(
+          "options.refine_resolutions",
           "options.refine_resolutions must be ascending powers of two up to "
           "8192 (or [0] for none), got " +
-          std::to_string(r));
+              std::to_string(r));
     }
     previous = r;
   }
   if (o.holdout() < 0) {
-    return InvalidArgumentError("options.holdout must be >= 0");
+    return FieldError("options.holdout", "options.holdout must be >= 0");
   }
   if (o.turntable_frames() < 0 || o.turntable_frames() > kMaxTurntableFrames) {
-    return InvalidArgumentError("options.turntable_frames must be in [0, " +
-                                std::to_string(kMaxTurntableFrames) + "]");
+    return FieldError("options.turntable_frames",
+                      "options.turntable_frames must be in [0, " +
+                          std::to_string(kMaxTurntableFrames) + "]");
   }
   return OkStatus();
 }
 
 Status ValidateJobForCapture(const pb::JobOptions& o, int64_t views) {
   if (o.holdout() >= views) {
-    return InvalidArgumentError("options.holdout " +
-                                std::to_string(o.holdout()) +
-                                " must leave at least one of the " +
-                                std::to_string(views) + " photos to fit");
+    return FieldError("options.holdout",
+                      "options.holdout " + std::to_string(o.holdout()) +
+                          " must leave at least one of the " +
+                          std::to_string(views) + " photos to fit");
   }
   return OkStatus();
 }

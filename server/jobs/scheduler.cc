@@ -17,6 +17,8 @@
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/util/clock.h"
+#include "server/store/quota_refusals.h"
+#include "server/util/error_reason.h"
 #include "server/util/files.h"
 
 namespace mg::server {
@@ -192,34 +194,25 @@ Status Scheduler::CheckCapacity(const std::string& tenant,
                                 int64_t incoming_bytes) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!accepting_) {
-    return Status(StatusCode::kUnavailable,
-                  "server is shutting down; retry against another replica or "
-                  "after the restart");
+    return Refusal(Reason::kShuttingDown,
+                   "server is shutting down; retry against another replica "
+                   "or after the restart");
   }
-  if (CountQueued() >= config_.queue_limit) {
-    return ResourceExhaustedError("queue is full (" +
-                                  std::to_string(config_.queue_limit) +
-                                  " jobs waiting); retry later");
+  if (const int64_t queued = CountQueued(); queued >= config_.queue_limit) {
+    return QueueFullRefusal(queued, config_.queue_limit);
   }
   if (config_.tenant_max_queued > 0) {
     MG_ASSIGN_OR_RETURN(auto counts, store_->CountByState(tenant));
     int64_t active = counts[pb::QUEUED] + counts[pb::RUNNING];
     if (active >= config_.tenant_max_queued) {
-      return ResourceExhaustedError(
-          "tenant quota: " + std::to_string(active) +
-          " jobs queued or running (limit " +
-          std::to_string(config_.tenant_max_queued) +
-          "); wait for some to finish or cancel them");
+      return TenantQuotaRefusal(active, config_.tenant_max_queued);
     }
   }
   if (config_.tenant_max_bytes > 0) {
     MG_ASSIGN_OR_RETURN(int64_t stored, store_->StoredBytes(tenant));
     if (stored + incoming_bytes > config_.tenant_max_bytes) {
-      return ResourceExhaustedError(
-          "tenant storage quota: " + std::to_string(stored) +
-          " bytes stored + " + std::to_string(incoming_bytes) +
-          " uploaded exceeds " + std::to_string(config_.tenant_max_bytes) +
-          "; delete old jobs first");
+      return TenantStorageRefusal(stored, incoming_bytes,
+                                  config_.tenant_max_bytes);
     }
   }
   return OkStatus();
@@ -479,7 +472,8 @@ void Scheduler::Execute(const std::string& id,
       !fits.ok()) {
     std::lock_guard<std::mutex> lock(mu_);
     r.job.set_state(pb::FAILED);
-    r.job.set_error(fits.ToString());
+    r.job.set_error(std::string(StatusCodeName(fits.code())) + ": " +
+                    HumanMessage(fits));
     r.job.set_error_code(pb::JOB_ERROR_RESOURCE_EXHAUSTED);
     r.job.set_finished_unix_ms(NowUnixMs());
     if (Status s = store_->Update(r); !s.ok()) {

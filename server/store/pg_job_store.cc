@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/select.h>
 
+#include "server/store/quota_refusals.h"
 #include "server/util/clock.h"
 
 namespace mg::server {
@@ -251,25 +252,16 @@ StatusOr<std::optional<JobRecord>> PgJobStore::InsertAdmitted(
                 stored = counts.Int(0, 2);
   if (r->job.state() == pb::QUEUED) {
     if (limits.queue_limit > 0 && queued >= limits.queue_limit) {
-      return ResourceExhaustedError("queue is full (" + std::to_string(queued) +
-                                    " jobs waiting across replicas, limit " +
-                                    std::to_string(limits.queue_limit) +
-                                    "); retry later");
+      return QueueFullRefusal(queued, limits.queue_limit);
     }
     if (limits.tenant_max_active > 0 && active >= limits.tenant_max_active) {
-      return ResourceExhaustedError(
-          "tenant quota: " + std::to_string(active) +
-          " jobs queued or running (limit " +
-          std::to_string(limits.tenant_max_active) +
-          "); wait for some to finish or cancel them");
+      return TenantQuotaRefusal(active, limits.tenant_max_active);
     }
   }
   if (limits.tenant_max_bytes > 0 &&
       stored + r->stored_bytes > limits.tenant_max_bytes) {
-    return ResourceExhaustedError(
-        "tenant storage quota: " + std::to_string(stored) + " bytes stored + " +
-        std::to_string(r->stored_bytes) + " for this job exceeds " +
-        std::to_string(limits.tenant_max_bytes) + "; delete old jobs first");
+    return TenantStorageRefusal(stored, r->stored_bytes,
+                                limits.tenant_max_bytes);
   }
   MG_RETURN_IF_ERROR(InsertLocked(r));
   MG_RETURN_IF_ERROR(tx.Commit());

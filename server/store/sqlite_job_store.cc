@@ -5,6 +5,7 @@
 
 #include <cstring>
 
+#include "server/store/quota_refusals.h"
 #include "server/util/clock.h"
 
 namespace mg::server {
@@ -252,10 +253,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
         int64_t n,
         QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE state = ?1", {queued}));
     if (n >= limits.queue_limit) {
-      return ResourceExhaustedError("queue is full (" + std::to_string(n) +
-                                    " jobs waiting, --queue-limit " +
-                                    std::to_string(limits.queue_limit) +
-                                    "); retry later");
+      return QueueFullRefusal(n, limits.queue_limit);
     }
   }
   if (record->job.state() == pb::QUEUED && limits.tenant_max_active > 0) {
@@ -264,11 +262,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
                                        "tenant = ?1 AND state IN (?2, ?3)",
                                        {record->tenant, queued, running}));
     if (n >= limits.tenant_max_active) {
-      return ResourceExhaustedError(
-          "tenant quota: " + std::to_string(n) +
-          " jobs queued or running (--tenant-max-queued " +
-          std::to_string(limits.tenant_max_active) +
-          "); wait for some to finish or cancel them");
+      return TenantQuotaRefusal(n, limits.tenant_max_active);
     }
   }
   if (limits.tenant_max_bytes > 0) {
@@ -278,11 +272,8 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
                        "tenant = ?1",
                        {record->tenant}));
     if (stored + record->stored_bytes > limits.tenant_max_bytes) {
-      return ResourceExhaustedError(
-          "tenant storage quota: " + std::to_string(stored) +
-          " bytes stored + " + std::to_string(record->stored_bytes) +
-          " for this job exceeds " + std::to_string(limits.tenant_max_bytes) +
-          " (--tenant-max-bytes); delete old jobs first");
+      return TenantStorageRefusal(stored, record->stored_bytes,
+                                  limits.tenant_max_bytes);
     }
   }
   MG_RETURN_IF_ERROR(InsertLocked(record));

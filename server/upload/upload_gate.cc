@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "server/util/error_reason.h"
 namespace mg::server {
 
 namespace {
@@ -47,24 +48,31 @@ Status UploadGate::Reserve(Stream* stream, const std::string& tenant,
                            int64_t bytes) {
   std::lock_guard<std::mutex> lock(mu_);
   if (uploads_ >= limits_.max_uploads) {
-    return ResourceExhaustedError(
+    return Refusal(
+        Reason::kUploadsBusy,
         std::to_string(uploads_) +
-        " uploads are in progress, the server's limit (--max-uploads); "
-        "retry shortly");
+            " uploads are in progress, the server's limit "
+            "(--max-uploads); retry shortly",
+        LimitMetadata("--max-uploads", limits_.max_uploads, uploads_));
   }
   int& mine = tenant_uploads_[tenant];
   if (mine >= limits_.tenant_max_uploads) {
-    return ResourceExhaustedError(
-        "this tenant has " + std::to_string(mine) +
-        " uploads in progress, the limit per tenant (--tenant-max-uploads); "
-        "finish those first");
+    return Refusal(Reason::kTenantUploadsBusy,
+                   "this tenant has " + std::to_string(mine) +
+                       " uploads in progress, the limit per tenant "
+                       "(--tenant-max-uploads); finish those first",
+                   LimitMetadata("--tenant-max-uploads",
+                                 limits_.tenant_max_uploads, mine));
   }
   if (staged_bytes_ + bytes > limits_.max_staging_bytes) {
-    return ResourceExhaustedError(
+    return Refusal(
+        Reason::kStagingFull,
         "uploads in progress hold " + std::to_string(staged_bytes_) +
-        " bytes; this one's " + std::to_string(bytes) + " would exceed the " +
-        std::to_string(limits_.max_staging_bytes) +
-        " bytes of staging (--max-staging-bytes); retry shortly");
+            " bytes; this one's " + std::to_string(bytes) +
+            " would exceed the " + std::to_string(limits_.max_staging_bytes) +
+            " bytes of staging (--max-staging-bytes); retry shortly",
+        LimitMetadata("--max-staging-bytes", limits_.max_staging_bytes,
+                      staged_bytes_ + bytes));
   }
   ++mine;
   ++uploads_;

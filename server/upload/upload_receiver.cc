@@ -1,11 +1,13 @@
 #include "server/upload/upload_receiver.h"
 
 #include <algorithm>
+#include <limits>
 #include <set>
 
 #include "core/io/capture_io.h"
 #include "core/io/registration/report_json.h"
 #include "server/upload/image_header.h"
+#include "server/util/error_reason.h"
 #include "server/util/files.h"
 #include "server/util/utf8.h"
 
@@ -27,21 +29,22 @@ bool IsCaptureText(const std::string& name) {
 constexpr int64_t kMaxCalibrationBytes = 1 << 20;
 // Twice this still fits in int64_t, so the saturating sum cannot wrap.
 constexpr int64_t kMaxDeclaredBytes = int64_t{1} << 61;
+constexpr int64_t kMaxInt64 = std::numeric_limits<int64_t>::max();
 
 // A free-text field: at most `max` bytes of UTF-8 on one line.
 Status CheckText(const char* field, const std::string& value, int max) {
   if (static_cast<int64_t>(value.size()) > max) {
-    return InvalidArgumentError(std::string(field) + " is " +
-                                std::to_string(value.size()) +
-                                " bytes; the limit is " + std::to_string(max));
+    return FieldError(field, std::string(field) + " is " +
+                                 std::to_string(value.size()) +
+                                 " bytes; the limit is " + std::to_string(max));
   }
   if (!IsValidUtf8(value)) {
-    return InvalidArgumentError(std::string(field) + " is not valid UTF-8");
+    return FieldError(field, std::string(field) + " is not valid UTF-8");
   }
   if (HasControlCharacter(value)) {
-    return InvalidArgumentError(std::string(field) +
-                                " holds a control character (newline, tab, "
-                                "escape...)");
+    return FieldError(field, std::string(field) +
+                                 " holds a control character (newline, tab, "
+                                 "escape...)");
   }
   return OkStatus();
 }
@@ -51,28 +54,39 @@ Status CheckText(const char* field, const std::string& value, int max) {
 Status CheckFileName(const std::string& n) {
   if (n.size() > static_cast<size_t>(kMaxFileNameBytes) || !IsValidUtf8(n) ||
       HasControlCharacter(n)) {
-    return InvalidArgumentError(
+    return FieldError(
+        "files[].name",
         "files[].name: a name of " + std::to_string(n.size()) +
-        " bytes is not a short, printable UTF-8 file name (at most " +
-        std::to_string(kMaxFileNameBytes) + " bytes)");
+            " bytes is not a short, printable UTF-8 file name (at most " +
+            std::to_string(kMaxFileNameBytes) + " bytes)");
   }
   if (!IsPlainFileName(n)) {
-    return InvalidArgumentError("file name '" + n +
-                                "' must be a plain name without folders");
+    return FieldError("files[].name", "file name '" + n +
+                                          "' must be a plain name without "
+                                          "folders");
   }
   return OkStatus();
 }
 
 // Photos of a registered capture are named by view: 00.png, 01.png, ...
 Status CheckPhotoName(const std::string& n) {
-  MG_ASSIGN_OR_RETURN(std::optional<int> index, PhotoViewIndex(n));
-  if (!index) {
-    return InvalidArgumentError(
+  StatusOr<std::optional<int>> index = PhotoViewIndex(n);
+  if (!index.ok()) return WithReason(index.status(), Reason::kInvalidCapture);
+  if (!*index) {
+    return Refusal(
+        Reason::kInvalidCapture,
         "photo " + n +
-        ": a registered capture names its photos by view number (00.png, "
-        "01.png, ...) to match the rows of camera_pos.txt");
+            ": a registered capture names its photos by view number (00.png, "
+            "01.png, ...) to match the rows of camera_pos.txt");
   }
   return OkStatus();
+}
+
+// An uploaded photo's size, or INVALID_CAPTURE when it does not decode.
+StatusOr<ImageDims> ImageDimsOf(const std::string& path) {
+  StatusOr<ImageDims> dims = ReadImageDims(path);
+  if (!dims.ok()) return WithReason(dims.status(), Reason::kInvalidCapture);
+  return dims;
 }
 
 }  // namespace
@@ -100,9 +114,11 @@ Status UploadReceiver::CheckHeader() const {
   // Counted before the per-file checks, so a header of a million names is
   // refused without walking them.
   if (num_images_ > limits_.max_images) {
-    return ResourceExhaustedError(
+    return Refusal(
+        Reason::kTooManyImages,
         std::to_string(num_images_) + " images exceed the server's limit of " +
-        std::to_string(limits_.max_images) + " per job (--max-images)");
+            std::to_string(limits_.max_images) + " per job (--max-images)",
+        LimitMetadata("--max-images", limits_.max_images, num_images_));
   }
   if (header_.files_size() > limits_.max_images + 5) {
     return InvalidArgumentError(std::to_string(header_.files_size()) +
@@ -124,40 +140,50 @@ Status UploadReceiver::CheckHeader() const {
     }
     bool image = HasImageExtension(n);
     if (!image && (raw || !IsCaptureText(n))) {
-      return InvalidArgumentError(
+      return Refusal(
+          Reason::kInvalidCapture,
           "file " + n + " is not accepted: send PNG/JPEG photos" +
-          (raw ? std::string()
-               : " and the calibration files camera_pos.txt, "
-                 "light_pos.txt, image_size.txt, "
-                 "light_power.txt (and mgregister's report.json)"));
+              (raw ? std::string()
+                   : " and the calibration files camera_pos.txt, "
+                     "light_pos.txt, image_size.txt, "
+                     "light_power.txt (and mgregister's report.json)"));
     }
     if (!image && f.size() > kMaxCalibrationBytes) {
-      return InvalidArgumentError("file " + n + " is too large (" +
-                                  std::to_string(f.size()) +
-                                  " bytes; text files are at most " +
-                                  std::to_string(kMaxCalibrationBytes) + ")");
+      return Refusal(Reason::kFileTooLarge,
+                     "file " + n + " is too large (" +
+                         std::to_string(f.size()) +
+                         " bytes; text files are at most " +
+                         std::to_string(kMaxCalibrationBytes) + ")",
+                     {{"file", n},
+                      {"limit_value", std::to_string(kMaxCalibrationBytes)},
+                      {"value", std::to_string(f.size())}});
     }
     if (image && !raw) MG_RETURN_IF_ERROR(CheckPhotoName(n));
   }
   if (num_images_ == 0) {
-    return InvalidArgumentError("the capture has no images (PNG or JPEG)");
+    return Refusal(Reason::kInvalidCapture,
+                   "the capture has no images (PNG or JPEG)");
   }
   if (declared_bytes_ > limits_.max_bytes) {
-    return ResourceExhaustedError(
-        "upload of " + std::to_string(declared_bytes_) +
-        " bytes exceeds the server's limit of " +
-        std::to_string(limits_.max_bytes) +
-        " bytes per job (--max-upload-bytes); downscale or send fewer photos");
+    return Refusal(Reason::kUploadTooLarge,
+                   "upload of " + std::to_string(declared_bytes_) +
+                       " bytes exceeds the server's limit of " +
+                       std::to_string(limits_.max_bytes) +
+                       " bytes per job (--max-upload-bytes); downscale or "
+                       "send fewer photos",
+                   LimitMetadata("--max-upload-bytes", limits_.max_bytes,
+                                 declared_bytes_));
   }
   if (!raw) {
     // All four, as LoadLighting reads them when the job runs.
     for (const char* name : kCalibrationFiles) {
       if (!seen.count(name)) {
-        return InvalidArgumentError(
+        return Refusal(
+            Reason::kInvalidCapture,
             std::string("missing calibration file ") + name +
-            ": a registered capture needs camera_pos.txt, light_pos.txt, "
-            "image_size.txt and light_power.txt (or send raw photos with a "
-            "frame size)");
+                ": a registered capture needs camera_pos.txt, light_pos.txt, "
+                "image_size.txt and light_power.txt (or send raw photos with a "
+                "frame size)");
       }
     }
   }
@@ -222,24 +248,32 @@ Status UploadReceiver::Finish() {
     MG_RETURN_IF_ERROR(SyncPath(dir_ + "/" + name));
     f.digest = f.hash->HexDigest();
     if (!HasImageExtension(name)) continue;
-    MG_ASSIGN_OR_RETURN(ImageDims d, ReadImageDims(dir_ + "/" + name));
+    MG_ASSIGN_OR_RETURN(ImageDims d, ImageDimsOf(dir_ + "/" + name));
     // Divided, not multiplied: a header may claim 2^32 x 2^32.
     if (d.width > limits_.max_pixels / d.height) {
-      return ResourceExhaustedError(
-          "image " + name + " has " + std::to_string(d.width) + "x" +
-          std::to_string(d.height) + " pixels, over the server's limit of " +
-          std::to_string(limits_.max_pixels) + " (--max-pixels)");
+      const int64_t pixels =
+          d.width > kMaxInt64 / d.height ? kMaxInt64 : d.width * d.height;
+      ErrorMetadata metadata =
+          LimitMetadata("--max-pixels", limits_.max_pixels, pixels);
+      metadata.emplace_back("file", name);
+      return Refusal(Reason::kPixelsTooMany,
+                     "image " + name + " has " + std::to_string(d.width) + "x" +
+                         std::to_string(d.height) +
+                         " pixels, over the server's limit of " +
+                         std::to_string(limits_.max_pixels) + " (--max-pixels)",
+                     std::move(metadata));
     }
     if (first_name.empty()) {
       first = d;
       first_name = name;
     } else if (!header_.has_raw_photos() &&
                (d.width != first.width || d.height != first.height)) {
-      return InvalidArgumentError(
+      return Refusal(
+          Reason::kInvalidCapture,
           "image " + name + " is " + std::to_string(d.width) + "x" +
-          std::to_string(d.height) + " but " + first_name + " is " +
-          std::to_string(first.width) + "x" + std::to_string(first.height) +
-          ": all photos of a registered capture must have the same size");
+              std::to_string(d.height) + " but " + first_name + " is " +
+              std::to_string(first.width) + "x" + std::to_string(first.height) +
+              ": all photos of a registered capture must have the same size");
     }
   }
   return SyncPath(dir_);

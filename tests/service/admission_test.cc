@@ -14,6 +14,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "server/util/error_reason.h"
 #include "tests/service/harness.h"
 
 namespace mg::server {
@@ -39,6 +40,7 @@ TEST(Admission, CapsNameTheOptionAndTheFlag) {
   EXPECT_NE(s.message().find("options.working_resolution 1024"),
             std::string::npos);
   EXPECT_NE(s.message().find("--limit-resolution"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kOptionOverLimit);
 
   o = PerPixel(256);
   o.add_refine_resolutions(1024);
@@ -73,6 +75,7 @@ TEST(Admission, MemoryLimitRefusesWhatCannotFit) {
   Status s = Admit(huge, shape, nullptr, limits);
   EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
   EXPECT_NE(s.message().find("--max-job-memory"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kJobMemory);
   EXPECT_NE(s.message().find("8.0 GiB"), std::string::npos) << s.message();
   // More views cost more; the photos alone cost something.
   EXPECT_GT(EstimateJobCost(fits, {7, 1024}, nullptr).peak_bytes,

@@ -20,6 +20,7 @@
 
 #include "tests/service/harness.h"
 #include "tests/service/job_results.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -191,8 +192,8 @@ TEST_F(ApiAdditions, LiveScrapeHasRpcLatencyAndProcessMetrics) {
   pb::GetJobRequest missing;
   missing.set_id("0000000000000000");
   pb::Job ignored;
-  EXPECT_EQ(stub->GetJob(ctx.get(), missing, &ignored).error_code(),
-            grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(stub->GetJob(ctx.get(), missing, &ignored),
+              IsRefusal(grpc::StatusCode::NOT_FOUND, "NOT_FOUND"));
   const std::string text = Scrape();
   ASSERT_FALSE(text.empty());
   for (const char* sample :

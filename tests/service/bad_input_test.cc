@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "tests/service/harness.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -60,30 +61,31 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
     std::function<Files()> files;
     grpc::StatusCode code;
     const char* message;  // must appear in the error message (OK: none)
+    const char* reason;   // ErrorInfo.reason (OK: none)
   };
   const std::vector<Case> cases = {
-      {"good capture", [] { return Good(); }, grpc::StatusCode::OK, ""},
+      {"good capture", [] { return Good(); }, grpc::StatusCode::OK, "", ""},
       {"corrupt image",
        [] {
          Files f = Good();
          f["01.png"] = "this is not a png at all";
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "01.png"},
+       grpc::StatusCode::INVALID_ARGUMENT, "01.png", "INVALID_CAPTURE"},
       {"truncated PNG body (header intact)",
        [] {
          Files f = Good();
          f["01.png"].resize(f["01.png"].size() / 2);
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "01.png"},
+       grpc::StatusCode::INVALID_ARGUMENT, "01.png", "INVALID_CAPTURE"},
       {"zero images",
        [] {
          Files f = Good();
          for (const char* n : {"00.png", "01.png", "02.png"}) f.erase(n);
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "no images"},
+       grpc::StatusCode::INVALID_ARGUMENT, "no images", "INVALID_CAPTURE"},
       {"too many images",
        [] {
          Files f = Good();
@@ -92,37 +94,38 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
          }
          return f;
        },
-       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-images"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-images", "TOO_MANY_IMAGES"},
       {"mismatched sizes",
        [] {
          Files f = Good();
          f["02.png"] = ReadFolder(root_ + "/other")["02.png"];
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "same size"},
+       grpc::StatusCode::INVALID_ARGUMENT, "same size", "INVALID_CAPTURE"},
       {"too many pixels", [] { return ReadFolder(root_ + "/big"); },
-       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels", "PIXELS_TOO_MANY"},
       {"oversized upload (declared size alone is over the limit)",
        [] {
          Files f = Good();
          f["00.png"] += std::string(kMaxBytes, '\0');
          return f;
        },
-       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-upload-bytes"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-upload-bytes",
+       "UPLOAD_TOO_LARGE"},
       {"missing calibration",
        [] {
          Files f = Good();
          f.erase("light_pos.txt");
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "light_pos.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "light_pos.txt", "INVALID_CAPTURE"},
       {"calibration rows do not match the photos",
        [] {
          Files f = Good();
          f["camera_pos.txt"] = "0,0,17\n";  // one camera, three photos
          return f;
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt", "INVALID_CAPTURE"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -134,6 +137,7 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
       ASSERT_NE(std::string(c.message), "");
       EXPECT_NE(s.error_message().find(c.message), std::string::npos)
           << s.error_message();
+      EXPECT_THAT(s, HasReason(c.reason)) << s.error_message();
     }
   }
 }
@@ -141,13 +145,20 @@ TEST_F(BadInput, EveryBadCaptureGetsItsCode) {
 TEST_F(BadInput, MaterialGanWithoutModel) {
   pb::JobOptions o;
   o.set_method(pb::MATERIALGAN);
-  EXPECT_EQ(Submit(Good(), o).error_code(),
-            grpc::StatusCode::FAILED_PRECONDITION);
+  const grpc::Status s = Submit(Good(), o);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s, HasReason("MODEL_MISSING"));
 }
 
 TEST_F(BadInput, ImpossibleOptions) {
   pb::JobOptions o = PerPixel(5, 48);  // not a power of two
-  EXPECT_EQ(Submit(Good(), o).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  const grpc::Status s = Submit(Good(), o);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s, HasReason("INVALID_ARGUMENT"));
+  const auto violations = client::ErrorDetailsOf(s).field_violations;
+  ASSERT_EQ(violations.size(), 1u);
+  EXPECT_EQ(violations[0].first, "options.working_resolution");
+  EXPECT_EQ(violations[0].second, s.error_message());
 }
 
 TEST_F(BadInput, ChunkBeyondDeclaredSize) {
@@ -162,8 +173,9 @@ TEST_F(BadInput, ChunkBeyondDeclaredSize) {
     f->set_size(static_cast<int64_t>(bytes.size()) - (name == "00.png"));
   }
   pb::Job job;
-  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job).error_code(),
-            grpc::StatusCode::INVALID_ARGUMENT);
+  const grpc::Status s = SubmitFiles(stub.get(), header, files, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s, HasReason("INVALID_ARGUMENT"));
 }
 
 TEST_F(BadInput, ClientExitCodes) {

@@ -18,6 +18,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/service/harness.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -157,6 +158,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
     std::function<grpc::Status()> submit;
     grpc::StatusCode code;
     const char* message;  // must appear in the error message
+    const char* reason;   // ErrorInfo.reason
   };
   auto with = [](std::function<void(Files&)> edit) {
     Files f = Good();
@@ -177,7 +179,8 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            f.erase("02.png");
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "99999999999.png"},
+       grpc::StatusCode::INVALID_ARGUMENT, "99999999999.png",
+       "INVALID_CAPTURE"},
       {"photo not named by view",
        [&] {
          return with([](Files& f) {
@@ -185,7 +188,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            f.erase("02.png");
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "cover.png"},
+       grpc::StatusCode::INVALID_ARGUMENT, "cover.png", "INVALID_CAPTURE"},
       {"path in a name",
        [&] {
          return with([](Files& f) {
@@ -193,7 +196,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            f.erase("00.png");
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "plain name"},
+       grpc::StatusCode::INVALID_ARGUMENT, "plain name", "INVALID_ARGUMENT"},
       {"control character in a name",
        [&] {
          return with([](Files& f) {
@@ -201,19 +204,19 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            f.erase("01.png");
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "files[].name"},
+       grpc::StatusCode::INVALID_ARGUMENT, "files[].name", "INVALID_ARGUMENT"},
       {"PNG bomb header 100000x100000",
        [&] {
          return with([](Files& f) { f["01.png"] = PngHeader(100000, 100000); });
        },
-       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels", "PIXELS_TOO_MANY"},
       {"PNG header claiming 2^32-1 square",
        [&] {
          return with([](Files& f) {
            f["01.png"] = PngHeader(0xFFFFFFFFu, 0xFFFFFFFFu);
          });
        },
-       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels"},
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max-pixels", "PIXELS_TOO_MANY"},
       {"declared sizes that overflow",
        [&] {
          pb::SubmitHeader h;
@@ -226,55 +229,61 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
          return Submit(Good(), h);
        },
        // The first file over its own cap answers before the sum overflows.
-       grpc::StatusCode::INVALID_ARGUMENT, "is too large"},
+       grpc::StatusCode::INVALID_ARGUMENT, "is too large", "FILE_TOO_LARGE"},
       {"4 MB label",
        [&] {
          return header([](pb::SubmitHeader& h) {
            h.set_label(std::string(4 << 20, 'x'));
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "label"},
+       grpc::StatusCode::INVALID_ARGUMENT, "label", "INVALID_ARGUMENT"},
       {"label not UTF-8",
        [&] {
          return header([](pb::SubmitHeader& h) { h.set_label("\xFF\xFE"); });
        },
        // proto3 refuses a string that is not UTF-8 while parsing: the
        // header never reaches the label check, and is refused as absent.
-       grpc::StatusCode::INVALID_ARGUMENT, "must be the header"},
+       grpc::StatusCode::INVALID_ARGUMENT, "must be the header",
+       "INVALID_ARGUMENT"},
       {"long idempotency key",
        [&] {
          return header([](pb::SubmitHeader& h) {
            h.set_idempotency_key(std::string(1000, 'k'));
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "idempotency_key"},
+       grpc::StatusCode::INVALID_ARGUMENT, "idempotency_key",
+       "INVALID_ARGUMENT"},
       {"holdout of every photo",
        [&] {
          return header(
              [](pb::SubmitHeader& h) { h.mutable_options()->set_holdout(3); });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "options.holdout"},
+       grpc::StatusCode::INVALID_ARGUMENT, "options.holdout",
+       "INVALID_ARGUMENT"},
       {"negative iterations",
        [&] {
          return header([](pb::SubmitHeader& h) {
            h.mutable_options()->set_iterations(-1);
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "options.iterations"},
+       grpc::StatusCode::INVALID_ARGUMENT, "options.iterations",
+       "INVALID_ARGUMENT"},
       {"infinite time budget",
        [&] {
          return header([](pb::SubmitHeader& h) {
            h.mutable_options()->set_time_budget_s(1.0 / 0.0);
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "options.time_budget_s"},
+       grpc::StatusCode::INVALID_ARGUMENT, "options.time_budget_s",
+       "INVALID_ARGUMENT"},
       {"unknown enum value",
        [&] {
          return header([](pb::SubmitHeader& h) {
            h.mutable_options()->set_method(static_cast<pb::Method>(77));
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "options.method"},
+       grpc::StatusCode::INVALID_ARGUMENT, "options.method",
+       "INVALID_ARGUMENT"},
       {"raw photos with the material below the frame",
        [&] {
          pb::SubmitHeader h;
@@ -284,30 +293,34 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
          Files f = Good();
          return Submit({{"a.png", f["00.png"]}, {"b.png", f["01.png"]}}, h);
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "raw_photos"},
+       grpc::StatusCode::INVALID_ARGUMENT, "raw_photos", "INVALID_ARGUMENT"},
       {"negative light power",
        [&] {
          return with([](Files& f) { f["light_power.txt"] = "-5,1,1\n"; });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt",
+       "INVALID_CAPTURE"},
       {"light_power.txt missing",
        [&] { return with([](Files& f) { f.erase("light_power.txt"); }); },
-       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt",
+       "INVALID_CAPTURE"},
       {"light power of two rows",
        [&] {
          return with([](Files& f) { f["light_power.txt"] = "1,1,1\n2,2,2\n"; });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "light_power.txt",
+       "INVALID_CAPTURE"},
       {"camera below the surface",
        [&] {
          return with([](Files& f) {
            f["camera_pos.txt"] = "0,0,17\n1,0,-3\n0,1,17\n";
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt line 2"},
+       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt line 2",
+       "INVALID_CAPTURE"},
       {"size NaN",
        [&] { return with([](Files& f) { f["image_size.txt"] = "nan\n"; }); },
-       grpc::StatusCode::INVALID_ARGUMENT, "image_size.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "image_size.txt", "INVALID_CAPTURE"},
       {"more calibration rows than photos",
        [&] {
          return with([](Files& f) {
@@ -315,7 +328,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            f["camera_pos.txt"] += "0,0,17\n";
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt"},
+       grpc::StatusCode::INVALID_ARGUMENT, "camera_pos.txt", "INVALID_CAPTURE"},
       {"non-square photo",
        [&] {
          return with([](Files& f) {
@@ -326,7 +339,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
            }
          });
        },
-       grpc::StatusCode::INVALID_ARGUMENT, "square"},
+       grpc::StatusCode::INVALID_ARGUMENT, "square", "INVALID_CAPTURE"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -334,6 +347,7 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
     EXPECT_EQ(s.error_code(), c.code) << s.error_message();
     EXPECT_NE(s.error_message().find(c.message), std::string::npos)
         << s.error_message().substr(0, 300);
+    EXPECT_THAT(s, HasReason(c.reason)) << s.error_message().substr(0, 300);
     EXPECT_TRUE(Serving(*server_));
   }
   EXPECT_TRUE(WaitEmpty(server_->data_dir() + "/staging", 5));
@@ -346,6 +360,7 @@ TEST_F(HostileSubmit, OtherTenantsJobsDoNotExist) {
   auto expect_not_found = [&](const char* rpc, const grpc::Status& s) {
     SCOPED_TRACE(rpc);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND) << s.error_message();
+    EXPECT_THAT(s, HasReason("NOT_FOUND"));
     // Word for word what a job that never existed gets.
     EXPECT_EQ(s.error_message(), "job " + job.id() + " not found");
   };
@@ -393,6 +408,7 @@ TEST_F(HostileSubmit, OtherTenantsJobsDoNotExist) {
     r.set_id("0123456789abcdef");  // no such job anywhere
     grpc::Status s = stub->GetJob(ctx.get(), r, &seen);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+    EXPECT_THAT(s, HasReason("NOT_FOUND"));
   }
   // Alice's job is untouched by all of that.
   EXPECT_TRUE(
@@ -439,11 +455,14 @@ TEST_F(HostileSubmit, RacedIdempotencyKeyMakesOneJob) {
   grpc::Status s = Submit(Good(), other, nullptr, kBob);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::ALREADY_EXISTS)
       << s.error_message();
+  EXPECT_THAT(s, HasReason("ALREADY_EXISTS"));
+  EXPECT_EQ(client::ErrorDetailsOf(s).metadata["job_id"], *ids.begin());
   EXPECT_NE(s.error_message().find(*ids.begin()), std::string::npos);
   Files changed = Good();
   changed["image_size.txt"] = "6.9\n";
-  EXPECT_EQ(Submit(changed, h, nullptr, kBob).error_code(),
-            grpc::StatusCode::ALREADY_EXISTS);
+  s = Submit(changed, h, nullptr, kBob);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(s, HasReason("ALREADY_EXISTS"));
   // Another tenant may use the same key for its own job.
   pb::Job alices;
   ASSERT_TRUE(Submit(Good(), h, &alices).ok());
@@ -461,6 +480,7 @@ TEST_F(HostileSubmit, VanishedAndIdleUploadsLeaveNothing) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     grpc::Status s = upload.Vanish();
     EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED);
+    EXPECT_THAT(s, HasReason(""));  // gRPC's own: the client cancelled
   }
   EXPECT_TRUE(WaitEmpty(staging, 5));
   {
@@ -474,6 +494,11 @@ TEST_F(HostileSubmit, VanishedAndIdleUploadsLeaveNothing) {
     EXPECT_FALSE(s.ok());
     EXPECT_NE(s.error_code(), grpc::StatusCode::INTERNAL);
     EXPECT_NE(s.error_code(), grpc::StatusCode::UNKNOWN);
+    // The server cancels the stalled call to stop waiting on its reads, so
+    // the client gets gRPC's CANCELLED without details (the server's log
+    // has the DEADLINE_EXCEEDED refusal, docs/api.md).
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED) << s.error_message();
+    EXPECT_THAT(s, HasReason(""));
     EXPECT_LT(waited, 10);
   }
   EXPECT_TRUE(WaitEmpty(staging, 5));
@@ -501,6 +526,12 @@ TEST_F(HostileSubmit, TenantUploadCap) {
       << over.error_message();
   EXPECT_NE(over.error_message().find("--tenant-max-uploads"),
             std::string::npos);
+  EXPECT_THAT(over, HasReason("TENANT_UPLOADS_BUSY"));
+  const client::ErrorDetails details = client::ErrorDetailsOf(over);
+  EXPECT_EQ(details.metadata.at("limit"), "--tenant-max-uploads");
+  EXPECT_EQ(details.metadata.at("limit_value"), std::to_string(kTenantUploads));
+  ASSERT_TRUE(details.retry_delay_s.has_value());
+  EXPECT_GT(*details.retry_delay_s, 0);
   // Another tenant is not held up by Alice's uploads.
   EXPECT_TRUE(Submit(Good(), h, nullptr, kBob).ok());
   for (auto& u : held) EXPECT_TRUE(u->Finish().ok());

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "tests/service/harness.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -63,6 +64,13 @@ TEST_F(Limits, QueueLimitCountsWaitingJobsOfAllTenants) {
   EXPECT_EQ(full.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(full.error_message().find("queue is full"), std::string::npos)
       << full.error_message();
+  EXPECT_THAT(full, HasReason("QUEUE_FULL"));
+  const client::ErrorDetails details = client::ErrorDetailsOf(full);
+  EXPECT_EQ(details.metadata.at("limit"), "--queue-limit");
+  EXPECT_EQ(details.metadata.at("limit_value"), "2");
+  EXPECT_EQ(details.metadata.at("value"), "2");
+  ASSERT_TRUE(details.retry_delay_s.has_value());
+  EXPECT_GT(*details.retry_delay_s, 0);
   // A place frees up when a waiting job leaves the queue.
   ASSERT_NO_FATAL_FAILURE(Cancel(server, a.id(), "alice-token"));
   EXPECT_TRUE(Submit(server, 3, 4, "bob-token", &refused).ok());
@@ -83,6 +91,8 @@ TEST_F(Limits, TenantLimitsBindOneTenantOnly) {
   EXPECT_EQ(over.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(over.error_message().find("tenant quota"), std::string::npos)
       << over.error_message();
+  EXPECT_THAT(over, HasReason("TENANT_QUOTA"));
+  EXPECT_EQ(client::ErrorDetailsOf(over).metadata["limit_value"], "2");
   EXPECT_TRUE(Submit(server, 3, 4, "bob-token", &bobs).ok());
   ASSERT_NO_FATAL_FAILURE(Cancel(server, running.id(), "alice-token"));
   EXPECT_TRUE(WaitForState(stub.get(), queued.id(), pb::SUCCEEDED, 60, nullptr,
@@ -108,6 +118,9 @@ TEST_F(Limits, TenantStorageQuotaCountsWhatIsKept) {
   EXPECT_EQ(over.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(over.error_message().find("storage quota"), std::string::npos)
       << over.error_message();
+  EXPECT_THAT(over, HasReason("TENANT_STORAGE_QUOTA"));
+  // Retrying does not free storage: no RetryInfo.
+  EXPECT_FALSE(client::ErrorDetailsOf(over).retry_delay_s.has_value());
   EXPECT_TRUE(Submit(server, 3, 3, "bob-token", &second).ok());
   {
     auto ctx = Context("alice-token");

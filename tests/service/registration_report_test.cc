@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/service/harness.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -94,6 +95,7 @@ TEST_F(RegistrationReportUpload, MalformedReportsAreRefusedAtSubmit) {
     grpc::Status s = SubmitWithReport(c.report, &job);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
         << c.report << " -> " << s.error_message();
+    EXPECT_THAT(s, HasReason("INVALID_CAPTURE")) << c.report;
     EXPECT_NE(s.error_message().find(c.expected), std::string::npos)
         << s.error_message();
   }
@@ -107,6 +109,7 @@ TEST_F(RegistrationReportUpload, MalformedReportsAreRefusedAtSubmit) {
   pb::Job job;
   grpc::Status s = SubmitFiles(server_->Stub().get(), raw, photos, &job);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s, HasReason("INVALID_CAPTURE"));
   EXPECT_NE(s.error_message().find("report.json is not accepted"),
             std::string::npos)
       << s.error_message();

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tests/service/harness.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -125,6 +126,7 @@ TEST_F(RunHardening, PoisonedPhotoNameNeverReachesAWorker) {
     EXPECT_NE(last.error().find("99999999999.png"), std::string::npos);
   } else {
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(s, HasReason("INVALID_CAPTURE"));
     EXPECT_NE(s.error_message().find("99999999999.png"), std::string::npos)
         << s.error_message();
   }
@@ -143,12 +145,21 @@ TEST_F(RunHardening, JobsThatCannotFitAreRefused) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(s.error_message().find("--max-job-memory"), std::string::npos)
       << s.error_message();
+  EXPECT_THAT(s, HasReason("JOB_MEMORY"));
+  {
+    const client::ErrorDetails d = client::ErrorDetailsOf(s);
+    EXPECT_EQ(d.metadata.at("limit"), "--max-job-memory");
+    EXPECT_GT(std::stod(d.metadata.at("value")),
+              std::stod(d.metadata.at("limit_value")));
+    EXPECT_FALSE(d.retry_delay_s.has_value());
+  }
   pb::JobOptions refine = PerPixel(5, kSize);
   refine.add_refine_resolutions(8192);
   s = Submit(stub.get(), refine, &job);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(s.error_message().find("refine"), std::string::npos)
       << s.error_message();
+  EXPECT_THAT(s, HasReason("JOB_MEMORY"));
   EXPECT_TRUE(Answers(stub.get()));
   uncapped.Kill9();
 
@@ -163,14 +174,19 @@ TEST_F(RunHardening, JobsThatCannotFitAreRefused) {
             std::string::npos)
       << s.error_message();
   EXPECT_NE(s.error_message().find("--limit-resolution"), std::string::npos);
+  EXPECT_THAT(s, HasReason("OPTION_OVER_LIMIT"));
+  EXPECT_EQ(client::ErrorDetailsOf(s).metadata["field"],
+            "options.refine_resolutions");
   s = Submit(stub.get(), PerPixel(1001, kSize), &job);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(s.error_message().find("--limit-iterations"), std::string::npos);
+  EXPECT_THAT(s, HasReason("OPTION_OVER_LIMIT"));
   pb::JobOptions budget = PerPixel(5, kSize);
   budget.set_time_budget_s(61);
   s = Submit(stub.get(), budget, &job);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(s.error_message().find("--limit-time-budget"), std::string::npos);
+  EXPECT_THAT(s, HasReason("OPTION_OVER_LIMIT"));
   // Within every limit: accepted and run.
   ASSERT_TRUE(Submit(stub.get(), PerPixel(1000, kSize), &job).ok());
   EXPECT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));

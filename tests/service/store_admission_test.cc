@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "server/store/sqlite_job_store.h"
+#include "server/util/error_reason.h"
 
 namespace mg::server {
 namespace {
@@ -111,16 +112,17 @@ TEST_F(StoreAdmission, QuotasHoldUnderRaces) {
   StoreQuotas bytes;
   bytes.tenant_max_bytes = 100;
   JobRecord big = Record("big", "carol", "", 101);
-  EXPECT_EQ(store_->InsertAdmitted(&big, bytes).status().code(),
-            StatusCode::kResourceExhausted);
+  EXPECT_EQ(DetailOf(store_->InsertAdmitted(&big, bytes).status()).reason,
+            Reason::kTenantStorageQuota);
   JobRecord fits = Record("fits", "carol", "", 100);
   EXPECT_TRUE(store_->InsertAdmitted(&fits, bytes).ok());
 
   StoreQuotas queue;
   queue.queue_limit = 4;  // alice's 3 + carol's 1 already wait
   JobRecord more = Record("more", "dave", "");
-  EXPECT_EQ(store_->InsertAdmitted(&more, queue).status().code(),
-            StatusCode::kResourceExhausted);
+  const Status full = store_->InsertAdmitted(&more, queue).status();
+  EXPECT_EQ(full.code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(DetailOf(full).reason, Reason::kQueueFull);
   more.job.set_state(pb::SUCCEEDED);  // a cache hit does not queue
   EXPECT_TRUE(store_->InsertAdmitted(&more, queue).ok());
 }

@@ -15,6 +15,7 @@
 #include "server/app/data_dir_lock.h"
 #include "server/jobs/job_options.h"
 #include "server/upload/upload_receiver.h"
+#include "server/util/error_reason.h"
 #include "server/util/utf8.h"
 
 namespace mg::server {
@@ -66,6 +67,8 @@ TEST(SubmitHeader, TextFieldsAreBoundedAndNamed) {
   Status s = Check(h);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("label"), std::string::npos) << s.message();
+  ASSERT_EQ(DetailOf(s).violations.size(), 1u);
+  EXPECT_EQ(DetailOf(s).violations[0].field, "label");
   h.set_label(std::string(256, 'a'));
   EXPECT_TRUE(Check(h).ok());
   h.set_label("bad \xFF utf8");
@@ -85,8 +88,10 @@ TEST(SubmitHeader, PhotoNamesAreViewNumbers) {
   Status s = Check(h);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("99999999999.png"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kInvalidCapture);
   h.mutable_files(0)->set_name("cover.png");
   EXPECT_EQ(Check(h).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(DetailOf(Check(h)).reason, Reason::kInvalidCapture);
   h.mutable_files(0)->set_name(std::string(300, '1') + ".png");
   s = Check(h);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
@@ -107,10 +112,11 @@ TEST(SubmitHeader, LimitsAreResourceExhaustedAndSizesSaturate) {
   Status s = Check(Registered(3), limits);
   EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
   EXPECT_NE(s.message().find("--max-images"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kTooManyImages);
   pb::SubmitHeader h = Registered(3);
   h.mutable_files(0)->set_size(INT64_MAX);
   h.mutable_files(1)->set_size(INT64_MAX);
-  EXPECT_EQ(Check(h).code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(DetailOf(Check(h)).reason, Reason::kUploadTooLarge);
   h.mutable_files(0)->set_size(-5);
   EXPECT_EQ(Check(h).code(), StatusCode::kInvalidArgument);
 }

@@ -8,6 +8,7 @@
 
 #include "tests/service/harness.h"
 #include "tests/service/job_results.h"
+#include "tests/service/reason_matcher.h"
 
 namespace mg::testing {
 namespace {
@@ -16,7 +17,8 @@ namespace fs = std::filesystem;
 
 // Another tenant's job is answered as if it did not exist.
 bool Refused(const grpc::Status& s) {
-  return s.error_code() == grpc::StatusCode::NOT_FOUND;
+  return s.error_code() == grpc::StatusCode::NOT_FOUND &&
+         ReasonOf(s) == "NOT_FOUND";
 }
 
 TEST(Tenants, IsolationAndAuthentication) {
@@ -33,10 +35,10 @@ TEST(Tenants, IsolationAndAuthentication) {
   *header.mutable_options() = PerPixel(5, 32);
   pb::Job job;
   auto files = ReadFolder(root + "/capture");
-  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job).error_code(),
-            grpc::StatusCode::UNAUTHENTICATED);
-  EXPECT_EQ(SubmitFiles(stub.get(), header, files, &job, "wrong").error_code(),
-            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_THAT(SubmitFiles(stub.get(), header, files, &job),
+              IsRefusal(grpc::StatusCode::UNAUTHENTICATED, "UNAUTHENTICATED"));
+  EXPECT_THAT(SubmitFiles(stub.get(), header, files, &job, "wrong"),
+              IsRefusal(grpc::StatusCode::UNAUTHENTICATED, "UNAUTHENTICATED"));
   ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &job, "alice-token").ok());
 
   {
@@ -44,16 +46,16 @@ TEST(Tenants, IsolationAndAuthentication) {
     pb::GetJobRequest req;
     req.set_id(job.id());
     pb::Job seen;
-    EXPECT_EQ(stub->GetJob(ctx.get(), req, &seen).error_code(),
-              grpc::StatusCode::NOT_FOUND);
+    EXPECT_THAT(stub->GetJob(ctx.get(), req, &seen),
+                IsRefusal(grpc::StatusCode::NOT_FOUND, "NOT_FOUND"));
   }
   {
     auto ctx = Context("bob-token");
     pb::CancelJobRequest req;
     req.set_id(job.id());
     pb::Job seen;
-    EXPECT_EQ(stub->CancelJob(ctx.get(), req, &seen).error_code(),
-              grpc::StatusCode::NOT_FOUND);
+    EXPECT_THAT(stub->CancelJob(ctx.get(), req, &seen),
+                IsRefusal(grpc::StatusCode::NOT_FOUND, "NOT_FOUND"));
   }
   {
     auto ctx = Context("bob-token");

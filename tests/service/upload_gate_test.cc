@@ -8,6 +8,8 @@
 #include <chrono>
 #include <thread>
 
+#include "server/util/error_reason.h"
+
 namespace mg::server {
 namespace {
 
@@ -23,8 +25,10 @@ TEST(UploadGate, CountsSlotsAndBytes) {
   Status s = gate.Reserve(c.get(), "t1", 10);
   EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
   EXPECT_NE(s.message().find("--tenant-max-uploads"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kTenantUploadsBusy);
   s = gate.Reserve(c.get(), "t2", 81);
   EXPECT_NE(s.message().find("--max-staging-bytes"), std::string::npos);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kStagingFull);
   ASSERT_TRUE(gate.Reserve(c.get(), "t2", 80).ok());
   auto d = gate.Watch([] {});
   EXPECT_NE(gate.Reserve(d.get(), "t3", 0).message().find("--max-uploads"),
