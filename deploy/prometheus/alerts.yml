@@ -12,6 +12,19 @@ groups:
           summary: "mgserve {{ $labels.instance }} is not being scraped"
           description: "Prometheus has failed to scrape /metrics on {{ $labels.instance }} for 5 minutes."
 
+      # MgServeDown needs a target to report 0: when discovery loses every
+      # mgserve target (the Deployment deleted or scaled to zero, the pods'
+      # labels or annotations changed), up{job="mgserve"} disappears and only
+      # absent() notices.
+      - alert: MgServeTargetMissing
+        expr: absent(up{job="mgserve"})
+        for: 5m
+        labels:
+          severity: critical
+        annotations:
+          summary: "no mgserve target is being scraped"
+          description: "Prometheus has had no mgserve scrape target for 5 minutes: the service is gone or no longer discovered."
+
       # Half the default queue-limit (64): beyond the limit submissions fail
       # with RESOURCE_EXHAUSTED. Track queue-limit when you change it.
       - alert: MgServeQueueBacklog

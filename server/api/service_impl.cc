@@ -74,7 +74,6 @@ std::string NewJobId() {
 template <typename Body>
 grpc::Status MaterialGanService::Handle(const char* method,
                                         grpc::ServerContext* ctx, Body&& body) {
-  const auto start = std::chrono::steady_clock::now();
   LogFields fields;
   fields.rpc = method;
   std::optional<ScopedLogFields> log_scope(std::in_place, fields);
@@ -91,10 +90,7 @@ grpc::Status MaterialGanService::Handle(const char* method,
     s = CatchAll(method, [&]() -> Status { return body(*tenant); });
   }
   const std::string code = StatusCodeName(s.code());
-  d_.metrics->ObserveRpc(
-      method, code,
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count());
+  d_.metrics->ObserveRpc(method, code);
   if (!s.ok() && s.code() != StatusCode::kCancelled) {
     fields.code = code;
     ScopedLogFields code_scope(fields);

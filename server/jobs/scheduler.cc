@@ -385,17 +385,27 @@ void Scheduler::PublishState(const JobRecord& r, const std::string& message,
 }
 
 void Scheduler::RefreshGauges() {
+  // Shared store: only the metrics leader exports the cluster's job counts
+  // and queue (which autoscaling reads, deploy/kubernetes/scale-out/); the
+  // others export zeros, so that a sum over replicas counts each job once.
+  bool leader = true;
+  if (cluster_) {
+    StatusOr<bool> held = cluster_->HoldMetricsLeadership();
+    leader = held.ok() && *held;
+  }
+  metrics_->metrics_leader().Set(leader ? 1 : 0);
+  last_gauge_refresh_ = std::chrono::steady_clock::now();
   auto counts = store_->CountByState("");
   if (!counts.ok()) return;
-  // Shared store: the cluster's queue, which autoscaling divides by the
-  // replica count (deploy/kubernetes/scale-out/).
+  const double share = leader ? 1 : 0;
   if (cluster_) {
-    metrics_->queue_depth().Set(static_cast<double>((*counts)[pb::QUEUED]));
+    metrics_->queue_depth().Set(share *
+                                static_cast<double>((*counts)[pb::QUEUED]));
   }
   for (auto& [state, n] : *counts) {
     std::string name = StateName(state);
     for (char& c : name) c = static_cast<char>(tolower(c));
-    metrics_->jobs(name).Set(static_cast<double>(n));
+    metrics_->jobs(name).Set(share * static_cast<double>(n));
   }
 }
 
@@ -517,7 +527,12 @@ void Scheduler::ClusterWorkerLoop() {
     if (!claimed.ok() || !*claimed) {
       const int64_t seen = generation;
       generation = cluster_->WaitForChange(generation, kClaimPoll);
-      if (generation != seen) RefreshGauges();  // jobs came or went
+      // Jobs came or went; or, now and then, a leader may have gone.
+      if (generation != seen || std::chrono::steady_clock::now() -
+                                        last_gauge_refresh_.load() >=
+                                    kGaugeRefresh) {
+        RefreshGauges();
+      }
       continue;
     }
     JobRecord r = std::move(**claimed);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -123,6 +124,10 @@ class Scheduler {
   bool draining_ = false;  // no new job starts
   bool stopping_ = false;  // workers exit
   std::vector<std::thread> workers_;
+  // Idle cluster workers refresh the gauges at least this often, so that
+  // another replica takes over from a metrics leader that died.
+  static constexpr auto kGaugeRefresh = std::chrono::seconds(5);
+  std::atomic<std::chrono::steady_clock::time_point> last_gauge_refresh_{};
 };
 
 }  // namespace mg::server

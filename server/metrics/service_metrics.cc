@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "materialgan/v1/materialgan.pb.h"
+
 namespace mg::server {
 
 namespace {
@@ -19,10 +21,6 @@ const Histogram::BucketBoundaries kWaitBuckets = {
 // One optimiser step: milliseconds (per-pixel) to seconds (GAN on CPU).
 const Histogram::BucketBoundaries kStepBuckets = {
     0.001, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10};
-// Unary calls take milliseconds; uploads, watches and downloads minutes.
-const Histogram::BucketBoundaries kRpcBuckets = {
-    0.001, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5,
-    1,     2.5,   5,    10,    30,   60,  300,  1800};
 
 const char* const kStates[] = {"queued", "running", "succeeded", "failed",
                                "cancelled"};
@@ -40,7 +38,8 @@ constexpr char kJobLossHelp[] = "Latest loss terms of running jobs.";
 
 ServiceMetrics::ServiceMetrics(const std::string& version,
                                const std::string& model_hash)
-    : sparse_families_{{kJobLoss, kJobLossHelp}},
+    : grpc_server_(registry_),
+      sparse_families_{{kJobLoss, kJobLossHelp}},
       jobs_(prometheus::BuildGauge()
                 .Name("mg_jobs")
                 .Help("Jobs in the store by state.")
@@ -55,6 +54,12 @@ ServiceMetrics::ServiceMetrics(const std::string& version,
                        .Help("Jobs waiting for a worker.")
                        .Register(registry_)
                        .Add({})),
+      metrics_leader_(prometheus::BuildGauge()
+                          .Name("mg_metrics_leader")
+                          .Help("1 on the replica that exports the cluster's "
+                                "job gauges, 0 on the others.")
+                          .Register(registry_)
+                          .Add({})),
       workers_(prometheus::BuildGauge()
                    .Name("mg_workers")
                    .Help("Worker threads in the pool.")
@@ -111,11 +116,6 @@ ServiceMetrics::ServiceMetrics(const std::string& version,
                          .Name("mg_grpc_requests_total")
                          .Help("gRPC requests by method and status code.")
                          .Register(registry_)),
-      grpc_handling_(prometheus::BuildHistogram()
-                         .Name("grpc_server_handling_seconds")
-                         .Help("Time from a call's start to its status, by "
-                               "method and status code.")
-                         .Register(registry_)),
       upload_bytes_(prometheus::BuildCounter()
                         .Name("mg_upload_bytes_total")
                         .Help("Bytes of job input received.")
@@ -144,8 +144,12 @@ ServiceMetrics::ServiceMetrics(const std::string& version,
   }
   for (const char* rpc : kRpcs) {
     grpc_requests_.Add({{"method", rpc}, {"code", "OK"}});
-    grpc_handling_.Add({{"grpc_method", rpc}, {"grpc_code", "OK"}},
-                       kRpcBuckets);
+  }
+  // Through a message of the file, so that its descriptor is linked in.
+  if (const auto* service =
+          materialgan::v1::Job::descriptor()->file()->FindServiceByName(
+              "MaterialGan")) {
+    grpc_server_.AddService(*service);
   }
   prometheus::BuildGauge()
       .Name("mg_build_info")
@@ -210,11 +214,8 @@ prometheus::Histogram& ServiceMetrics::job_run(const std::string& method) {
 }
 
 void ServiceMetrics::ObserveRpc(const std::string& method,
-                                const std::string& code, double seconds) {
+                                const std::string& code) {
   grpc_requests_.Add({{"method", method}, {"code", code}}).Increment();
-  grpc_handling_
-      .Add({{"grpc_method", method}, {"grpc_code", code}}, kRpcBuckets)
-      .Observe(seconds);
 }
 
 // "job_id", not "job": Prometheus sets "job" to the scrape job on every

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "server/metrics/grpc_server_metrics.h"
 #include "server/metrics/process_collector.h"
 
 namespace mg::server {
@@ -36,6 +37,9 @@ class ServiceMetrics {
     return jobs_finished_.Add({{"outcome", outcome}});
   }
   prometheus::Gauge& queue_depth() { return queue_depth_; }
+  // 1 on the replica that exports the cluster's job gauges (a single
+  // server always); 0 on the other replicas, whose mg_jobs read 0.
+  prometheus::Gauge& metrics_leader() { return metrics_leader_; }
   prometheus::Gauge& workers() { return workers_; }
   // A worker took a job / finished one: mg_workers_busy and the busy time.
   void WorkerStarted();
@@ -48,9 +52,9 @@ class ServiceMetrics {
   prometheus::Counter& optimizer_iterations() { return optimizer_iterations_; }
   prometheus::Histogram& optimizer_step() { return optimizer_step_; }
   prometheus::Counter& nonfinite_events() { return nonfinite_events_; }
-  // One finished RPC: mg_grpc_requests_total and grpc_server_handling_seconds.
-  void ObserveRpc(const std::string& method, const std::string& code,
-                  double seconds);
+  // One finished MaterialGan RPC: mg_grpc_requests_total.
+  void ObserveRpc(const std::string& method, const std::string& code);
+  GrpcServerMetrics& grpc_server() { return grpc_server_; }
   prometheus::Counter& upload_bytes() { return upload_bytes_; }
   prometheus::Gauge& uploads_in_flight() { return uploads_in_flight_; }
   prometheus::Gauge& staging_bytes() { return staging_bytes_; }
@@ -64,12 +68,14 @@ class ServiceMetrics {
 
   prometheus::Registry registry_;
   ProcessCollector process_;
+  GrpcServerMetrics grpc_server_;
   // Families whose series come and go (mg_job_loss): their HELP and TYPE
   // are written even while they have none.
   std::vector<std::pair<std::string, std::string>> sparse_families_;
   prometheus::Family<prometheus::Gauge>& jobs_;
   prometheus::Family<prometheus::Counter>& jobs_finished_;
   prometheus::Gauge& queue_depth_;
+  prometheus::Gauge& metrics_leader_;
   prometheus::Gauge& workers_;
   prometheus::Gauge& workers_busy_;
   prometheus::Counter& worker_busy_seconds_;
@@ -81,7 +87,6 @@ class ServiceMetrics {
   prometheus::Histogram& optimizer_step_;
   prometheus::Counter& nonfinite_events_;
   prometheus::Family<prometheus::Counter>& grpc_requests_;
-  prometheus::Family<prometheus::Histogram>& grpc_handling_;
   prometheus::Counter& upload_bytes_;
   prometheus::Gauge& uploads_in_flight_;
   prometheus::Gauge& staging_bytes_;

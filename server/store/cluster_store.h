@@ -64,6 +64,11 @@ class ClusterStore {
   // returns the current generation.
   virtual int64_t WaitForChange(int64_t seen,
                                 std::chrono::milliseconds timeout) = 0;
+
+  // Whether this replica leads the cluster's metrics: it holds, or takes
+  // when free, a lease that one live replica holds at a time and that ends
+  // with it. The leader alone exports cluster-wide job gauges.
+  virtual StatusOr<bool> HoldMetricsLeadership() = 0;
 };
 
 }  // namespace mg::server

@@ -68,6 +68,7 @@ constexpr char kChannel[] = "mg_changes";
 // Advisory lock key serialising migrations of replicas starting at once.
 constexpr int64_t kMigrationLock = 0x6d67736572766500;  // "mgserve"
 constexpr int64_t kAdmissionLock = kMigrationLock + 1;
+constexpr int64_t kMetricsLeaderLock = kMigrationLock + 2;
 constexpr auto kListenPoll = std::chrono::milliseconds(250);
 
 Status ReadRecord(const PgRows& rows, int i, JobRecord* r) {
@@ -556,6 +557,22 @@ StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(
   }
   MG_RETURN_IF_ERROR(tx.Commit());
   return changed;
+}
+
+StatusOr<bool> PgJobStore::HoldMetricsLeadership() {
+  std::lock_guard<std::mutex> lock(mu_);
+  // Session locks stack, so this session asks only while it does not hold
+  // the lock (a reconnect loses it). pg_locks shows a bigint key as its
+  // high (classid) and low (objid) halves.
+  MG_ASSIGN_OR_RETURN(
+      PgRows rows,
+      db_->Exec("SELECT CASE WHEN EXISTS (SELECT 1 FROM pg_locks WHERE "
+                "locktype = 'advisory' AND granted AND pid = pg_backend_pid() "
+                "AND objsubid = 1 AND (classid::bigint << 32) | "
+                "objid::bigint = $1) THEN TRUE ELSE pg_try_advisory_lock($1) "
+                "END",
+                {PgInt(kMetricsLeaderLock)}));
+  return rows.Bool(0, 0);
 }
 
 Status PgJobStore::RequestCancel(const std::string& id) {

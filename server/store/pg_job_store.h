@@ -59,6 +59,8 @@ class PgJobStore : public JobStore, public ClusterStore {
                                              int limit) override;
   int64_t WaitForChange(int64_t seen,
                         std::chrono::milliseconds timeout) override;
+  // A session advisory lock: PostgreSQL frees it when the connection ends.
+  StatusOr<bool> HoldMetricsLeadership() override;
 
  private:
   PgJobStore(std::unique_ptr<PgConnection> db,

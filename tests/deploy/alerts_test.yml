@@ -26,6 +26,32 @@ tests:
               summary: "mgserve down:9464 is not being scraped"
               description: "Prometheus has failed to scrape /metrics on down:9464 for 5 minutes."
 
+  # The only target goes away after 3 minutes: its last sample counts for
+  # the 5 minutes of lookback, up{job="mgserve"} is absent from 8m on, and
+  # the alert fires once that has lasted 5 minutes.
+  - interval: 1m
+    input_series:
+      - series: 'up{job="mgserve", instance="gone:9464"}'
+        values: '1 1 1 _x14'
+      - series: 'up{job="other", instance="other:9100"}'
+        values: '1x17'
+    alert_rule_test:
+      - eval_time: 2m
+        alertname: MgServeTargetMissing
+        exp_alerts: []
+      - eval_time: 10m
+        alertname: MgServeTargetMissing
+        exp_alerts: []
+      - eval_time: 14m
+        alertname: MgServeTargetMissing
+        exp_alerts:
+          - exp_labels:
+              severity: critical
+              job: mgserve
+            exp_annotations:
+              summary: "no mgserve target is being scraped"
+              description: "Prometheus has had no mgserve scrape target for 5 minutes: the service is gone or no longer discovered."
+
   # 40 queued jobs for 20 minutes against 10: only the first is a backlog,
   # and only once it has lasted the rule's 15 minutes.
   - interval: 1m
@@ -133,25 +159,25 @@ tests:
   # fast on the other; watches are slow by nature and do not count.
   - interval: 1m
     input_series:
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="0.1"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="0.1"}'
         values: '0x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="1"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="1"}'
         values: '0x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="2.5"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="2.5"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_method="GetJob", grpc_code="OK", le="+Inf"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="slow:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="+Inf"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="0.1"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="0.1"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="1"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="1"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="2.5"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="2.5"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="GetJob", grpc_code="OK", le="+Inf"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="unary", grpc_service="materialgan.v1.MaterialGan", grpc_method="GetJob", le="+Inf"}'
         values: '0+60x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="WatchJob", grpc_code="OK", le="2.5"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="server_stream", grpc_service="materialgan.v1.MaterialGan", grpc_method="WatchJob", le="2.5"}'
         values: '0x30'
-      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_method="WatchJob", grpc_code="OK", le="+Inf"}'
+      - series: 'grpc_server_handling_seconds_bucket{job="mgserve", instance="ok:9464", grpc_type="server_stream", grpc_service="materialgan.v1.MaterialGan", grpc_method="WatchJob", le="+Inf"}'
         values: '0+60x30'
     alert_rule_test:
       - eval_time: 8m

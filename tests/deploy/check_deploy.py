@@ -629,11 +629,18 @@ def check_compose():
         sources = datasources[0]["datasources"]
         expect([s["url"] for s in sources] == [f"http://prometheus:{prometheus_port}"],
                f"grafana data source must be http://prometheus:{prometheus_port}")
-        uids = {s["uid"] for s in sources}
+        # The dashboard picks its source by a datasource variable, so that it
+        # imports into any Grafana; the compose stack provisions one to pick.
         dashboard = json.load(open(path("deploy/grafana/dashboards/mgserve.json")))
+        variables = {v["name"]: v for v in dashboard.get("templating", {}).get("list", [])}
+        source_variable = variables.get("datasource", {})
+        expect(source_variable.get("type") == "datasource" and source_variable.get("query") == "prometheus",
+               "dashboard: no datasource variable over Prometheus sources")
         used = {t.get("datasource", {}).get("uid") for p in dashboard["panels"]
                 for t in p.get("targets", [])} | {p["datasource"]["uid"] for p in dashboard["panels"]}
-        expect(used <= uids, f"dashboard uses data sources {used}, provisioned {uids}")
+        used |= {v["datasource"]["uid"] for v in variables.values() if "datasource" in v}
+        expect(used == {"${datasource}"}, f"dashboard names data sources {used - {'${datasource}'}} instead of ${{datasource}}")
+        expect(any(s["type"] == "prometheus" for s in sources), "grafana provisioning: no Prometheus data source")
         providers = load_yaml_all(path("deploy/grafana/provisioning/dashboards/mgserve.yml"))
         for provider in providers[0]["providers"]:
             folder = grafana_mounts.get(provider["options"]["path"], (None,))[0]
@@ -786,69 +793,160 @@ CONTRACT_OUTCOMES = {"succeeded", "failed", "cancelled"}
 
 
 # ------------------------------------------------------------ conventions
-def check_conventions():
-    """Deployment conventions (docs/deploy.md): the single-replica manifests
-    (deploy/kubernetes, not scale-out/) and the compose services without a
-    profile."""
-    folder = path("deploy/kubernetes")
-    kustomization = load_yaml_all(os.path.join(folder, "kustomization.yaml"))[0]
-    objects = [d for resource in kustomization.get("resources", [])
-               for d in load_yaml_all(os.path.join(folder, resource))]
+# The objects scale-out/ shares with the single replica: its deployment.yaml
+# names them in its apply instructions.
+SCALE_OUT_SHARED = ["configmap.yaml", "secret.yaml", "pvc-models.yaml", "service.yaml",
+                    "networkpolicy.yaml"]
 
+
+def manifest_sets():
+    """(name, objects, pinned images) of each deployable set of manifests:
+    deploy/kubernetes and deploy/kubernetes/scale-out with what it shares."""
+    def kustomized(folder, only=None):
+        kustomization = load_yaml_all(os.path.join(folder, "kustomization.yaml"))[0]
+        resources = [r for r in kustomization.get("resources", []) if only is None or r in only]
+        objects = []
+        for resource in resources:
+            for d in load_yaml_all(os.path.join(folder, resource)):
+                objects.append(dict(d, _file=resource))
+        return objects, {i["name"]: i for i in kustomization.get("images", [])}
+
+    single = path("deploy/kubernetes")
+    scale_out = os.path.join(single, "scale-out")
+    single_objects, single_images = kustomized(single)
+    own, scale_images = kustomized(scale_out)
+    shared, _ = kustomized(single, SCALE_OUT_SHARED)
+    instructions = open(os.path.join(scale_out, "deployment.yaml")).read()
+    for name in SCALE_OUT_SHARED:
+        expect(f"deploy/kubernetes/{name}" in instructions,
+               f"scale-out/deployment.yaml: the apply instructions omit {name}")
+    return [("deploy/kubernetes", single_objects, single_images),
+            ("deploy/kubernetes/scale-out", own + shared, scale_images)]
+
+
+def check_pod_security(where, pod):
+    """The Pod Security Standards' restricted profile."""
+    security = pod.get("securityContext", {})
+    expect(security.get("runAsNonRoot") is True, f"{where}: runAsNonRoot must be true")
+    for key in ("hostNetwork", "hostPID", "hostIPC"):
+        expect(not pod.get(key), f"{where}: {key} is not allowed")
+    expect(not any("hostPath" in v for v in pod.get("volumes", [])), f"{where}: no hostPath volumes")
+    for container in pod["containers"] + pod.get("initContainers", []):
+        context = container.get("securityContext", {})
+        seccomp = context.get("seccompProfile", security.get("seccompProfile", {}))
+        expect(seccomp.get("type") in ("RuntimeDefault", "Localhost"),
+               f"{where}: container {container['name']} needs seccompProfile RuntimeDefault")
+        expect(context.get("allowPrivilegeEscalation") is False,
+               f"{where}: container {container['name']} must set allowPrivilegeEscalation: false")
+        expect(not context.get("privileged"), f"{where}: container {container['name']} is privileged")
+        capabilities = context.get("capabilities", {})
+        expect("ALL" in capabilities.get("drop", []),
+               f"{where}: container {container['name']} must drop ALL capabilities")
+        expect(set(capabilities.get("add", [])) <= {"NET_BIND_SERVICE"},
+               f"{where}: container {container['name']} adds capabilities {capabilities.get('add')}")
+
+
+def check_network_policy(where, policy, serves_clients):
+    """mgserve: gRPC open, metrics from Prometheus only; anything else: only
+    from the mgserve pods."""
+    expect("Ingress" in policy.get("policyTypes", []), f"{where}: NetworkPolicy without Ingress")
+    open_ports, prometheus_ports = set(), set()
+    for rule in policy.get("ingress", []):
+        ports = {p.get("port") for p in rule.get("ports", [])}
+        expect(ports, f"{where}: a NetworkPolicy rule opens every port")
+        sources = rule.get("from")
+
+        def only(name):
+            return sources and all(s.get("podSelector", {}).get("matchLabels", {}).get(
+                "app.kubernetes.io/name") == name for s in sources)
+
+        if not serves_clients:
+            expect(only("mgserve"), f"{where}: NetworkPolicy admits sources other than mgserve: {sources}")
+        elif not sources:
+            open_ports |= ports
+        elif only("prometheus"):
+            prometheus_ports |= ports
+        else:
+            fail(f"{where}: NetworkPolicy admits sources other than Prometheus: {sources}")
+    if serves_clients:
+        expect(open_ports == {GRPC_PORT},
+               f"{where}: NetworkPolicy opens {sorted(open_ports)} to everyone, expected only {GRPC_PORT}")
+        expect(prometheus_ports == {METRICS_PORT},
+               f"{where}: NetworkPolicy must let Prometheus reach {METRICS_PORT}")
+
+
+def memory_of(container):
+    return container.get("resources", {}).get("limits", {}).get("memory")
+
+
+def documented_resources():
+    """docs/deploy.md's resources table: (manifest, container) -> (cpu, memory)."""
+    rows = re.findall(r"^\s*\| `([^`]+)` \| `([^`]+)` \| ([^|]+) \| ([^|]+) \|$",
+                      open(path("docs/deploy.md")).read(), re.M)
+    return {(f, c): (cpu.strip(), memory.strip()) for f, c, cpu, memory in rows}
+
+
+def check_conventions():
+    """Deployment conventions (docs/deploy.md): both sets of Kubernetes
+    manifests (manifest_sets) and the compose services without a profile."""
+    documented = documented_resources()
+    for set_name, objects, images in manifest_sets():
+        check_manifest_conventions(set_name, objects, images, documented)
+    check_compose_conventions(documented)
+
+
+def check_manifest_conventions(set_name, objects, images, documented):
     def kind(name):
         return [d for d in objects if d.get("kind") == name]
 
-    images = {i["name"]: i for i in kustomization.get("images", [])}
     workloads = kind("Deployment") + kind("StatefulSet")
+    expect(workloads, f"{set_name}: no workloads")
     for workload in workloads:
-        where = f"{workload['kind']} {workload['metadata']['name']}"
+        where = f"{set_name}: {workload['kind']} {workload['metadata']['name']}"
         labels = workload["spec"]["template"]["metadata"].get("labels", {})
         pod = workload["spec"]["template"]["spec"]
+        serves_clients = labels.get("app.kubernetes.io/name") == "mgserve"
         expect(pod.get("automountServiceAccountToken") is False,
                f"{where}: automountServiceAccountToken must be false")
+        check_pod_security(where, pod)
         for container in pod["containers"]:
             name, _, tag = container["image"].partition(":")
             expect(not tag, f"{where}: image {container['image']} carries a tag; "
                    "set it through kustomization.yaml images:")
             pinned = images.get(name, {})
             expect(pinned.get("digest") or pinned.get("newTag") not in (None, "", "latest"),
-                   f"kustomization.yaml: images: must pin {name} to a tag other than latest")
+                   f"{set_name}/kustomization.yaml: images: must pin {name} to a tag other than latest")
             resources = container.get("resources", {})
-            request = resources.get("requests", {}).get("memory")
-            limit = resources.get("limits", {}).get("memory")
-            expect(request and request == limit,
-                   f"{where}: memory request {request} must equal the limit {limit}")
+            for resource in ("cpu", "memory"):
+                request = resources.get("requests", {}).get(resource)
+                limit = resources.get("limits", {}).get(resource)
+                expect(request and request == limit,
+                       f"{where}: {resource} request {request} must equal the limit {limit}")
+            manifest = f"{set_name}/{workload['_file']}"
+            expect(documented.get((manifest, container["name"])) ==
+                   (str(resources.get("limits", {}).get("cpu")), memory_of(container)),
+                   f"{where}: docs/deploy.md's resources table does not say "
+                   f"{resources.get('limits')} for {manifest} {container['name']}")
 
         def selects(o):
             return o["spec"].get("podSelector", o["spec"].get("selector", {})).get(
                 "matchLabels", {}).items() <= labels.items()
 
-        budgets = [b for b in kind("PodDisruptionBudget") if selects(b)]
-        expect(len(budgets) == 1 and budgets[0]["spec"].get("maxUnavailable") == 1,
-               f"{where}: needs one PodDisruptionBudget with maxUnavailable: 1")
+        if serves_clients:
+            budgets = [b for b in kind("PodDisruptionBudget") if selects(b)]
+            expect(len(budgets) == 1 and budgets[0]["spec"].get("maxUnavailable") == 1,
+                   f"{where}: needs one PodDisruptionBudget with maxUnavailable: 1")
         policies = [p for p in kind("NetworkPolicy") if selects(p)]
-        if not expect(len(policies) == 1, f"{where}: needs one NetworkPolicy"):
-            continue
-        policy = policies[0]["spec"]
-        expect("Ingress" in policy.get("policyTypes", []), f"{where}: NetworkPolicy without Ingress")
-        open_ports, prometheus_ports = set(), set()
-        for rule in policy.get("ingress", []):
-            ports = {p.get("port") for p in rule.get("ports", [])}
-            expect(ports, f"{where}: a NetworkPolicy rule opens every port")
-            sources = rule.get("from")
-            if not sources:
-                open_ports |= ports
-            elif all(s.get("podSelector", {}).get("matchLabels", {}).get(
-                    "app.kubernetes.io/name") == "prometheus" for s in sources):
-                prometheus_ports |= ports
-            else:
-                fail(f"{where}: NetworkPolicy admits sources other than Prometheus: {sources}")
-        expect(open_ports == {GRPC_PORT},
-               f"{where}: NetworkPolicy opens {sorted(open_ports)} to everyone, expected only {GRPC_PORT}")
-        expect(prometheus_ports == {METRICS_PORT},
-               f"{where}: NetworkPolicy must let Prometheus reach {METRICS_PORT}")
+        if expect(len(policies) == 1, f"{where}: needs one NetworkPolicy"):
+            check_network_policy(where, policies[0]["spec"], serves_clients)
 
+
+def check_compose_conventions(documented):
     services = load_yaml_all(path("deploy/compose.yaml"))[0].get("services", {})
+    server_limits = services.get("mgserver", {}).get("deploy", {}).get("resources", {}).get("limits", {})
+    expect(documented.get(("deploy/compose.yaml", "mgserver")) ==
+           (str(server_limits.get("cpus")), server_limits.get("memory")),
+           f"docs/deploy.md's resources table does not say {server_limits} for compose.yaml mgserver")
     default = {n: s for n, s in services.items() if not s.get("profiles")}
     for name, service in default.items():
         where = f"compose.yaml {name}"

@@ -1,9 +1,11 @@
-// The deployment conventions (check_deploy.py conventions): memory request =
-// limit, a PodDisruptionBudget, a pinned image through kustomize, no service
-// account token, a NetworkPolicy for the gRPC and metrics ports; compose
-// services with limits, no capabilities, no-new-privileges and health-gated
-// start. The repository passes; a copy with one convention broken fails,
-// naming it.
+// The deployment conventions (check_deploy.py conventions), for the
+// single-replica and the scale-out manifests alike: requests = limits, as
+// docs/deploy.md's table says, a PodDisruptionBudget, a pinned image through
+// kustomize, no service account token, the Pod Security Standards'
+// restricted profile, a NetworkPolicy (gRPC open and metrics for Prometheus;
+// PostgreSQL for the replicas only); compose services with limits, no
+// capabilities, no-new-privileges and health-gated start. The repository
+// passes; a copy with one convention broken fails, naming it.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -18,8 +20,8 @@ TEST(DeployConventions, RepositoryFollowsThem) {
   EXPECT_EQ(result.exit_code, 0) << result.output;
 }
 
-// Copies deploy/ and the contract, replaces `from` by `to` in FILE (relative
-// to the copy) and runs the check on the copy.
+// Copies deploy/, docs/deploy.md and the contract, replaces `from` by `to` in
+// FILE (relative to the copy) and runs the check on the copy.
 CommandResult CheckBroken(const std::string& file, const std::string& from,
                           const std::string& to) {
   TempDir dir;
@@ -27,6 +29,11 @@ CommandResult CheckBroken(const std::string& file, const std::string& from,
             0);
   EXPECT_EQ(
       RunCommand({"cp", "-r", SourcePath("deploy"), dir.path()}).exit_code, 0);
+  EXPECT_EQ(RunCommand({"mkdir", "-p", dir.path() + "/docs"}).exit_code, 0);
+  EXPECT_EQ(
+      RunCommand({"cp", SourcePath("docs/deploy.md"), dir.path() + "/docs/"})
+          .exit_code,
+      0);
   EXPECT_EQ(RunCommand({"cp", SourcePath("tests/deploy/contract.json"),
                         dir.path() + "/tests/deploy/"})
                 .exit_code,
@@ -87,6 +94,50 @@ TEST(DeployConventions, EachBrokenConventionIsReported) {
   ExpectFailure(
       CheckBroken("deploy/compose.yaml", "          memory: 8g\n", ""),
       "no cpus and memory limits");
+}
+
+TEST(DeployConventions, ScaleOutFollowsThemToo) {
+  const std::string dir = "deploy/kubernetes/scale-out/";
+  ExpectFailure(
+      CheckBroken(dir + "deployment.yaml",
+                  "              cpu: \"4\"\n              memory: 8Gi",
+                  "              cpu: \"4\"\n              memory: 4Gi"),
+      "memory request 4Gi must equal the limit 8Gi");
+  ExpectFailure(CheckBroken(dir + "postgres.yaml",
+                            "      automountServiceAccountToken: false\n", ""),
+                "StatefulSet mgserve-postgres: automountServiceAccountToken");
+  ExpectFailure(CheckBroken(dir + "kustomization.yaml",
+                            "newTag: \"15.10-bookworm\"", "newTag: latest"),
+                "must pin postgres");
+  ExpectFailure(
+      CheckBroken(dir + "postgres.yaml",
+                  "            allowPrivilegeEscalation: false\n", ""),
+      "allowPrivilegeEscalation: false");
+  ExpectFailure(
+      CheckBroken(dir + "postgres.yaml", "          type: RuntimeDefault",
+                  "          type: Unconfined"),
+      "seccompProfile RuntimeDefault");
+  ExpectFailure(CheckBroken(dir + "networkpolicy.yaml",
+                            "app.kubernetes.io/name: mgserve\n      ports",
+                            "app.kubernetes.io/name: anyone\n      ports"),
+                "sources other than mgserve");
+  ExpectFailure(
+      CheckBroken(dir + "kustomization.yaml", "  - networkpolicy.yaml\n", ""),
+      "StatefulSet mgserve-postgres: needs one NetworkPolicy");
+  ExpectFailure(CheckBroken(dir + "deployment.yaml",
+                            "-f deploy/kubernetes/networkpolicy.yaml", ""),
+                "apply instructions omit networkpolicy.yaml");
+}
+
+TEST(DeployConventions, DocumentedResourcesMatchTheManifests) {
+  ExpectFailure(
+      CheckBroken(
+          "docs/deploy.md",
+          "`deploy/kubernetes/scale-out/postgres.yaml` | `postgres` | 2 "
+          "| 2Gi |",
+          "`deploy/kubernetes/scale-out/postgres.yaml` | `postgres` | 2 "
+          "| 1Gi |"),
+      "resources table does not say");
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // mgserver's metrics through prometheus-cpp: the exposition passes promtool,
-// keeps families without series visible, labels the RPC latency histogram
-// with grpc_method/grpc_code, accrues worker busy time and reads the
+// keeps families without series visible, has every RPC's go-grpc-prometheus
+// series from start-up, accrues worker busy time and reads the
 // process_* metrics from /proc (open descriptors follow open files).
 #include "server/metrics/service_metrics.h"
 
@@ -30,7 +30,7 @@ double Sample(const std::string& text, const std::string& series) {
 
 TEST(ServiceMetrics, ExpositionPassesPromtool) {
   server::ServiceMetrics metrics("1.2.3", "abc");
-  metrics.ObserveRpc("GetJob", "NOT_FOUND", 0.002);
+  metrics.ObserveRpc("GetJob", "NOT_FOUND");
   metrics.SetJobLoss("0123456789abcdef", "mse", 0.5);
   TempDir dir;
   const std::string file = dir.path() + "/metrics.txt";
@@ -42,31 +42,36 @@ TEST(ServiceMetrics, ExpositionPassesPromtool) {
   EXPECT_EQ(live.exit_code, 0) << live.output;
 }
 
-TEST(ServiceMetrics, RpcLatencyHistogramIsLabelledByMethodAndCode) {
+TEST(ServiceMetrics, RpcCountsAndEveryMethodFromStartUp) {
   server::ServiceMetrics metrics("1.2.3");
-  metrics.ObserveRpc("GetJob", "NOT_FOUND", 0.002);
-  metrics.ObserveRpc("GetJob", "NOT_FOUND", 0.2);
+  metrics.ObserveRpc("GetJob", "NOT_FOUND");
+  metrics.ObserveRpc("GetJob", "NOT_FOUND");
   const std::string text = metrics.Exposition();
-  const std::string labels = "grpc_code=\"NOT_FOUND\",grpc_method=\"GetJob\"";
-  EXPECT_EQ(Sample(text, "grpc_server_handling_seconds_bucket{" + labels +
-                             ",le=\"0.001\"}"),
-            0);
-  EXPECT_EQ(Sample(text, "grpc_server_handling_seconds_bucket{" + labels +
-                             ",le=\"0.005\"}"),
-            1);
-  EXPECT_EQ(Sample(text, "grpc_server_handling_seconds_bucket{" + labels +
-                             ",le=\"+Inf\"}"),
-            2);
-  EXPECT_NEAR(Sample(text, "grpc_server_handling_seconds_sum{" + labels + "}"),
-              0.202, 1e-9);
   EXPECT_EQ(Sample(text,
                    "mg_grpc_requests_total{code=\"NOT_FOUND\","
                    "method=\"GetJob\"}"),
             2);
-  // Every method is there from start-up, at zero.
+  // Every method of the service is there from start-up, at zero, with the
+  // go-grpc-prometheus labels (the live values: tests/service/metrics_test.cc).
+  const std::string service = "grpc_service=\"materialgan.v1.MaterialGan\"";
   EXPECT_EQ(Sample(text,
-                   "grpc_server_handling_seconds_count{grpc_code=\"OK\","
-                   "grpc_method=\"GetServerInfo\"}"),
+                   "grpc_server_handling_seconds_count{grpc_method=\""
+                   "GetServerInfo\"," +
+                       service + ",grpc_type=\"unary\"}"),
+            0);
+  EXPECT_EQ(
+      Sample(text, "grpc_server_started_total{grpc_method=\"SubmitJob\"," +
+                       service + ",grpc_type=\"client_stream\"}"),
+      0);
+  EXPECT_EQ(Sample(text,
+                   "grpc_server_handled_total{grpc_code=\"OK\","
+                   "grpc_method=\"WatchJob\"," +
+                       service + ",grpc_type=\"server_stream\"}"),
+            0);
+  EXPECT_EQ(Sample(text,
+                   "grpc_server_msg_sent_total{grpc_method=\""
+                   "DownloadResults\"," +
+                       service + ",grpc_type=\"server_stream\"}"),
             0);
   EXPECT_EQ(
       Sample(text, "mg_build_info{model_hash=\"none\",version=\"1.2.3\"}"), 1);

@@ -197,10 +197,12 @@ TEST_F(ApiAdditions, LiveScrapeHasRpcLatencyAndProcessMetrics) {
   const std::string text = Scrape();
   ASSERT_FALSE(text.empty());
   for (const char* sample :
-       {"grpc_server_handling_seconds_bucket{grpc_code=\"NOT_FOUND\","
-        "grpc_method=\"GetJob\",le=\"+Inf\"} 1",
-        "grpc_server_handling_seconds_count{grpc_code=\"OK\","
-        "grpc_method=\"SubmitJob\"} ",
+       {"grpc_server_handled_total{grpc_code=\"NotFound\","
+        "grpc_method=\"GetJob\",grpc_service=\"materialgan.v1.MaterialGan\","
+        "grpc_type=\"unary\"} 1",
+        "grpc_server_handling_seconds_count{grpc_method=\"SubmitJob\","
+        "grpc_service=\"materialgan.v1.MaterialGan\",grpc_type=\"client_"
+        "stream\"} ",
         "mg_grpc_requests_total{code=\"NOT_FOUND\",method=\"GetJob\"} 1",
         "mg_queue_wait_seconds_count{method=\"perpixel\"} ",
         "mg_job_run_seconds_count{method=\"perpixel\"} ",

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "tests/service/harness.h"
+#include "tests/service/metrics_scrape.h"
 
 namespace mg::testing {
 namespace {
@@ -60,6 +61,81 @@ TEST(Metrics, ExposedAndValidByPromtool) {
   std::ifstream log(root + "/promtool.log");
   std::string out((std::istreambuf_iterator<char>(log)), {});
   EXPECT_EQ(rc, 0) << out;
+  fs::remove_all(root);
+}
+
+// go-grpc-prometheus' names and labels, so that stock gRPC dashboards work:
+// counted by the server interceptor for every service, health included.
+TEST(Metrics, GrpcServerMetricsAreGoGrpcPrometheusOnes) {
+  const std::string root = MakeTempDir("mg-grpc-metrics-");
+  WriteSyntheticCapture(root + "/capture", 3, 32);
+  ServerProcess server(root + "/data");
+  ASSERT_TRUE(server.Start()) << server.log_path();
+  auto stub = server.Stub();
+  pb::Job job;
+  ASSERT_TRUE(
+      SubmitCapture(stub.get(), root + "/capture", PerPixel(5, 32), &job).ok());
+  int watched = 0;
+  {
+    auto ctx = Context();
+    pb::WatchJobRequest req;
+    req.set_id(job.id());
+    auto reader = stub->WatchJob(ctx.get(), req);
+    pb::JobEvent e;
+    while (reader->Read(&e)) ++watched;
+    ASSERT_TRUE(reader->Finish().ok());
+  }
+  {
+    auto ctx = Context();
+    pb::GetJobRequest missing;
+    missing.set_id("0000000000000000");
+    pb::Job ignored;
+    ASSERT_EQ(stub->GetJob(ctx.get(), missing, &ignored).error_code(),
+              grpc::StatusCode::NOT_FOUND);
+  }
+  const std::string text = ScrapeMetrics(server.metrics_port());
+  ASSERT_FALSE(text.empty());
+  const std::string service = "grpc_service=\"materialgan.v1.MaterialGan\"";
+  const std::string submit =
+      "grpc_method=\"SubmitJob\"," + service + ",grpc_type=\"client_stream\"";
+  const std::string watch =
+      "grpc_method=\"WatchJob\"," + service + ",grpc_type=\"server_stream\"";
+  const std::string get =
+      "grpc_method=\"GetJob\"," + service + ",grpc_type=\"unary\"";
+  EXPECT_EQ(MetricSample(text, "grpc_server_started_total{" + submit + "}"), 1)
+      << text;
+  EXPECT_EQ(MetricSample(text, "grpc_server_handled_total{grpc_code=\"OK\"," +
+                                   submit + "}"),
+            1);
+  // The header, then at least one chunk; the reply.
+  EXPECT_GE(
+      MetricSample(text, "grpc_server_msg_received_total{" + submit + "}"), 2);
+  EXPECT_EQ(MetricSample(text, "grpc_server_msg_sent_total{" + submit + "}"),
+            1);
+  EXPECT_EQ(MetricSample(text, "grpc_server_msg_sent_total{" + watch + "}"),
+            watched);
+  EXPECT_EQ(MetricSample(text, "grpc_server_msg_received_total{" + watch + "}"),
+            1);
+  EXPECT_EQ(
+      MetricSample(text, "grpc_server_handled_total{grpc_code=\"NotFound\"," +
+                             get + "}"),
+      1);
+  EXPECT_EQ(
+      MetricSample(text, "grpc_server_handling_seconds_count{" + submit + "}"),
+      1);
+  EXPECT_EQ(MetricSample(text, "grpc_server_handling_seconds_bucket{" + submit +
+                                   ",le=\"+Inf\"}"),
+            1);
+  // The harness's readiness probe went through the same interceptor.
+  EXPECT_NE(text.find("grpc_server_handled_total{grpc_code=\"OK\","
+                      "grpc_method=\"Check\",grpc_service=\"grpc.health.v1."
+                      "Health\",grpc_type=\"unary\"}"),
+            std::string::npos);
+  std::ofstream(root + "/metrics.txt") << text;
+  EXPECT_EQ(std::system(("promtool check metrics < " + root +
+                         "/metrics.txt > /dev/null 2>&1")
+                            .c_str()),
+            0);
   fs::remove_all(root);
 }
 

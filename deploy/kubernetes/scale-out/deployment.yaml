@@ -6,7 +6,9 @@
 # another from its checkpoint (docs/deploy.md, "Scale-out").
 #   kubectl apply -f deploy/kubernetes/configmap.yaml \
 #     -f deploy/kubernetes/secret.yaml -f deploy/kubernetes/pvc-models.yaml \
-#     -f deploy/kubernetes/service.yaml -f deploy/kubernetes/scale-out/
+#     -f deploy/kubernetes/service.yaml \
+#     -f deploy/kubernetes/networkpolicy.yaml
+#   kubectl apply -k deploy/kubernetes/scale-out
 # Rolling updates are safe: a terminating pod stops claiming, lets running
 # jobs finish for shutdown-grace-seconds and hands the rest back to the
 # queue (not counted as crashes), and its readiness turns off at once.
@@ -36,6 +38,7 @@ spec:
         prometheus.io/path: /metrics
     spec:
       terminationGracePeriodSeconds: 120
+      automountServiceAccountToken: false
       securityContext:
         runAsNonRoot: true
         runAsUser: 10001
@@ -45,7 +48,8 @@ spec:
           type: RuntimeDefault
       containers:
         - name: mgserver
-          image: mgserve:latest
+          # The tag (never latest) comes from kustomization.yaml's images:.
+          image: mgserve
           imagePullPolicy: IfNotPresent
           args: ["--config", "/etc/mgserve/config/mgserver.conf"]
           env:
@@ -87,7 +91,7 @@ spec:
           resources:
             requests:
               cpu: "4"
-              memory: 4Gi
+              memory: 8Gi
             limits:
               cpu: "4"
               memory: 8Gi

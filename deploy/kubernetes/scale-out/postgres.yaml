@@ -32,13 +32,18 @@ spec:
       labels:
         app.kubernetes.io/name: mgserve-postgres
     spec:
+      automountServiceAccountToken: false
       securityContext:
         runAsNonRoot: true
         runAsUser: 999  # the image's postgres user
+        runAsGroup: 999
         fsGroup: 999
+        seccompProfile:
+          type: RuntimeDefault
       containers:
         - name: postgres
-          image: postgres:15
+          # The tag comes from kustomization.yaml's images:.
+          image: postgres
           env:
             - name: POSTGRES_USER
               value: mgserve
@@ -60,11 +65,15 @@ spec:
             periodSeconds: 5
           resources:
             requests:
-              cpu: "1"
-              memory: 1Gi
+              cpu: "2"
+              memory: 2Gi
             limits:
               cpu: "2"
               memory: 2Gi
+          securityContext:
+            allowPrivilegeEscalation: false
+            capabilities:
+              drop: ["ALL"]
           volumeMounts:
             - name: pgdata
               mountPath: /var/lib/postgresql/data

@@ -1,5 +1,6 @@
-# KEDA scales the replicas on the shared queue: every replica reports the
-# cluster's QUEUED jobs as mg_queue_depth, so max() is the queue and KEDA
+# KEDA scales the replicas on the shared queue: the metrics leader reports
+# the cluster's QUEUED jobs as mg_queue_depth, the other replicas 0, so
+# max() is the queue and KEDA
 # (AverageValue) aims at `threshold` waiting jobs per replica. Busy workers
 # count too, so a cluster that is working off its queue is not shrunk.
 # Needs KEDA (keda.sh) and the Prometheus that scrapes the pods

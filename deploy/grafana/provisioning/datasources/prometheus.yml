@@ -1,5 +1,5 @@
 # Grafana data source for the compose stack: the "prometheus" service of
-# deploy/compose.yaml. The dashboard refers to it by uid.
+# deploy/compose.yaml, the default of the dashboard's datasource variable.
 apiVersion: 1
 datasources:
   - name: Prometheus
