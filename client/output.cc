@@ -65,6 +65,8 @@ std::string Plain(const pb::JobEvent& e) {
 }  // namespace
 
 void EventPrinter::Print(const pb::JobEvent& e) {
+  // Keeps proxies from cutting a quiet stream; nothing for the reader.
+  if (e.kind() == pb::EVENT_KIND_HEARTBEAT) return;
   if (json_) {
     std::cout << ToJsonLine(e) << std::endl;
     return;

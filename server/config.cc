@@ -82,6 +82,9 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "upload-idle-timeout", c.upload_idle_timeout_s,
       "seconds an upload stream may send nothing before it is dropped")
       ->check(CLI::PositiveNumber);
+  Add(app, "watch-heartbeat-seconds", c.watch_heartbeat_s,
+      "seconds a WatchJob stream may carry no event before a heartbeat")
+      ->check(CLI::Range(0.05, 3600.0));
   Add(app, "store", c.store,
       "job store: sqlite (DATA/jobs.db) or postgresql://USER@HOST:PORT/DB "
       "shared by replicas");

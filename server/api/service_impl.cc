@@ -156,7 +156,8 @@ Status MaterialGanService::Submit(
     return Refusal(
         Reason::kModelMissing,
         "method materialgan needs a model and this server has none (start "
-        "mgserver with --model); or submit with method perpixel");
+        "mgserver with --model); or submit with method perpixel",
+        {{"field", "options.method"}});
   }
   const std::string id = NewJobId();
   const std::string staging =
@@ -308,12 +309,14 @@ grpc::Status MaterialGanService::WatchJob(
 Status MaterialGanService::Watch(grpc::ServerContext* ctx,
                                  const JobRecord& record, int64_t after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer) {
-  if (after_seq < 0) return InvalidArgumentError("after_seq must be >= 0");
+  if (after_seq < 0) return FieldError("after_seq", "after_seq must be >= 0");
+  WatchHeartbeat heartbeat(record.job.id(), d_.config->watch_heartbeat_s,
+                           after_seq);
   if (ClusterStore* cluster = d_.store->cluster()) {
     JobRecord latest;
     MG_ASSIGN_OR_RETURN(
         bool ended, StreamStoreEvents(cluster, d_.store, ctx, record.job.id(),
-                                      &after_seq, writer, &latest));
+                                      &after_seq, writer, &heartbeat, &latest));
     if (!ended) WriteStoredOutcome(latest, after_seq, writer);
     return OkStatus();
   }
@@ -337,9 +340,12 @@ Status MaterialGanService::Watch(grpc::ServerContext* ctx,
         if (!writer->Write(event)) {
           return CancelledError("watcher went away");
         }
+        heartbeat.Sent(event.seq());
         break;
       case Subscription::Result::kTimeout:
-        if (ctx->IsCancelled()) return CancelledError("watcher went away");
+        if (ctx->IsCancelled() || !heartbeat.BeatIfQuiet(writer)) {
+          return CancelledError("watcher went away");
+        }
         break;
       case Subscription::Result::kEnd:
         if (sub->dropped() > 0) {

@@ -19,7 +19,7 @@ StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
                                  grpc::ServerContext* ctx,
                                  const std::string& id, int64_t* after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer,
-                                 JobRecord* latest) {
+                                 WatchHeartbeat* heartbeat, JobRecord* latest) {
   int64_t generation = cluster->WaitForChange(-1, std::chrono::seconds(0));
   while (true) {
     if (ctx->IsCancelled()) return CancelledError("watcher went away");
@@ -28,6 +28,7 @@ StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
     if (events.ok()) {
       for (const pb::JobEvent& e : *events) {
         if (!writer->Write(e)) return CancelledError("watcher went away");
+        heartbeat->Sent(e.seq());
         *after_seq = e.seq();
         if (e.kind() == pb::STATE && IsTerminal(e.state())) return true;
       }
@@ -41,6 +42,9 @@ StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
           return false;
         }
       }
+    }
+    if (!heartbeat->BeatIfQuiet(writer)) {
+      return CancelledError("watcher went away");
     }
     // The database may be restarting: keep the watcher and try again.
     generation = cluster->WaitForChange(generation, kPoll);

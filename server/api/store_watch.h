@@ -8,18 +8,20 @@
 
 #include <string>
 
+#include "server/api/watch_heartbeat.h"
 #include "server/store/cluster_store.h"
 
 namespace mg::server {
 
-// Writes the events of `id` after *after_seq (advanced as it writes) until
-// its terminal STATE event: true. False when the job is finished but the
-// log lacks its end (the replica died between the commit and the flush);
-// *latest is then its record, for the caller to answer from.
+// Writes the events of `id` after *after_seq (advanced as it writes), and
+// heartbeats while there are none, until its terminal STATE event: true. False
+// when the job is finished but the log lacks its end (the replica died between
+// the commit and the flush); *latest is then its record, for the caller to
+// answer from.
 StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
                                  grpc::ServerContext* ctx,
                                  const std::string& id, int64_t* after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer,
-                                 JobRecord* latest);
+                                 WatchHeartbeat* heartbeat, JobRecord* latest);
 
 }  // namespace mg::server
