@@ -6,6 +6,7 @@
 #include "client/commands.h"
 #include "client/exit_codes.h"
 #include "client/info_command.h"
+#include "generated/version.h"
 
 namespace {
 
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   app.footer(kExitCodeHelp);
   app.require_subcommand(1);
   app.fallthrough();  // global flags may follow the subcommand
+  app.set_version_flag("--version", std::string("mgclient ") + mg::kVersion);
 
   ConnectionOptions conn;
   conn.server = EnvOr("MG_SERVER", conn.server);

@@ -123,7 +123,7 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
     std::cout << app.help();
     return CancelledError("help printed");
   } catch (const CLI::CallForVersion&) {
-    std::cout << c.version << "\n";
+    std::cout << "mgserver " << c.version << "\n";
     return CancelledError("version printed");
   } catch (const CLI::ParseError& e) {
     return InvalidArgumentError(e.what());

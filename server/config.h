@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/engine/status.h"
+#include "generated/version.h"
 
 namespace mg::server {
 
@@ -54,7 +55,7 @@ struct ServerConfig {
   int limit_iterations = 1000000;      // 0: no cap
   int limit_resolution = 4096;         // 0: no cap
   double limit_time_budget_s = 86400;  // 0: no cap
-  std::string version = "0.1.0";
+  std::string version = kVersion;
 };
 
 // Parses argv. Returns CANCELLED after printing --help (exit 0); other

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "client/upload.h"
+#include "generated/version.h"
 #include "materialgan/v1/materialgan.grpc.pb.h"
 
 namespace {
@@ -205,6 +206,7 @@ int main(int argc, char** argv) {
                "fit at the working resolution only (refine_resolutions [0])");
   app.add_option("--ids-file", c.ids_file,
                  "append every accepted job id to this file");
+  app.set_version_flag("--version", std::string("mgloadtest ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
 
   const auto files = ReadCapture(c.capture);

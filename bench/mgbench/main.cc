@@ -12,6 +12,7 @@
 #include "bench/mgbench/skips.h"
 #include "bench/mgbench/stability.h"
 #include "bench/mgbench/throughput.h"
+#include "generated/version.h"
 
 namespace {
 
@@ -49,6 +50,8 @@ Options:
   --budget-s S       throughput: skip jobs that would not fit
   --threads N        LibTorch threads (default: all hardware threads; 1
                      for --quick, whose tiny tensors are latency-bound)
+  --help             this text
+  --version          the version
 )";
 
 std::string DefaultCards() {
@@ -70,7 +73,7 @@ int main(int argc, char** argv) {
   auto flags = Flags::Parse(
       argc, argv,
       {"quick", "full", "throughput", "stability", "skips", "full-size",
-       "iteration", "job", "vgg", "help"},
+       "iteration", "job", "vgg", "help", "version"},
       {"out", "scale", "res", "gen-res", "gen-channels", "model", "cards",
        "scenes", "configs", "snapshot-every", "device", "budget-s", "threads"});
   if (!flags.ok()) {
@@ -81,6 +84,10 @@ int main(int argc, char** argv) {
   const Flags& f = *flags;
   if (f.Has("help")) {
     std::printf("%s", kUsage);
+    return 0;
+  }
+  if (f.Has("version")) {
+    std::printf("mgbench %s\n", mg::kVersion);
     return 0;
   }
   if (!f.Has("out")) {

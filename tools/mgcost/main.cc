@@ -14,6 +14,7 @@
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
 #include "core/io/result_writer.h"
+#include "generated/version.h"
 
 namespace {
 
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
                  "scratch folder for the capture and results (default: a "
                  "temporary one)");
   app.add_flag("--estimate-only", estimate_only, "print the estimate only");
+  app.set_version_flag("--version", std::string("mgcost ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
 
   mg::SetEngineThreads(threads);

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/engine/threads.h"
+#include "generated/version.h"
 #include "tools/mgmodel/commands.h"
 
 int main(int argc, char** argv) {
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   morph->add_option("--out", mor.out, "output directory")->required();
   morph->add_option("--light-power", mor.light_power, "flash power");
 
+  app.set_version_flag("--version", std::string("mgmodel ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
   mg::SetEngineThreads(threads);
   try {

@@ -7,6 +7,7 @@
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
 #include "core/io/result_writer.h"
+#include "generated/version.h"
 #include "tools/mgrecon/progress_printer.h"
 
 namespace {
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
   app.add_flag("--public", public_mode,
                "public code's behaviour: fresh Adam each step, lr 0.02, "
                "1000 iterations, public start selection, 8-bit hand-offs");
+  app.set_version_flag("--version", std::string("mgrecon ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
 
   mg::SetEngineThreads(threads);

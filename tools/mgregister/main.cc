@@ -13,6 +13,7 @@
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
 #include "core/io/registration/report_json.h"
+#include "generated/version.h"
 
 namespace fs = std::filesystem;
 
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
   app.add_flag("--png16", png16, "write 16-bit PNG photos");
   app.add_option("--threads", threads, "LibTorch threads")
       ->capture_default_str();
+  app.set_version_flag("--version", std::string("mgregister ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
   torch::set_num_threads(std::max(1, threads));
   options.detector = detector == "aruco" ? mg::TagDetectorKind::kAruco

@@ -15,6 +15,7 @@
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
 #include "core/io/map_io.h"
+#include "generated/version.h"
 #include "tools/mgrender/presets.h"
 #include "tools/mgrender/relight.h"
 
@@ -179,6 +180,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"float32", "float64"}));
   app.add_option("--threads", o.threads,
                  "LibTorch threads (default: all cores)");
+  app.set_version_flag("--version", std::string("mgrender ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
   mg::SetEngineThreads(o.threads);
   mg::Status status;

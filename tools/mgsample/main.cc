@@ -8,6 +8,7 @@
 #include "core/engine/capture.h"
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
+#include "generated/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Resample a capture folder's photos (calibration kept)."};
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("--resolution", resolution, "side of the output photos, px")
       ->check(CLI::Range(8, 8192));
   app.add_option("--threads", threads, "LibTorch threads (default: all cores)");
+  app.set_version_flag("--version", std::string("mgsample ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
   mg::SetEngineThreads(threads);
 
