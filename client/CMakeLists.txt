@@ -2,12 +2,18 @@
 # mgloadtest. gRPC/protobuf link privately (link only for consumers) and the
 # generated headers' folder is exported by hand, as for mg_service: their
 # -pthread would invalidate the LibTorch precompiled header of the tests.
-# The human output (job_format, transfer_progress) lives here too, for the
-# client tests' golden text.
+# The human output (job_format, transfer_progress, progress_line, widths
+# and terminal styles) and error output live here too, for the client
+# tests.
 set(MG_CLIENT_LIB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/job_format.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/transfer_progress.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/error_details.cc)
+    ${CMAKE_CURRENT_SOURCE_DIR}/error_details.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/display_width.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/terminal.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/progress_line.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/error_output.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/flag_values.cc)
 add_library(mg_client STATIC ${MG_CLIENT_LIB_SOURCES})
 target_link_libraries(mg_client PRIVATE mg_proto nlohmann_json::nlohmann_json)
 target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)
@@ -16,4 +22,5 @@ target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)
 file(GLOB MG_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM MG_CLIENT_SOURCES ${MG_CLIENT_LIB_SOURCES})
 add_executable(mgclient ${MG_CLIENT_SOURCES})
-target_link_libraries(mgclient PRIVATE mg_client mg_proto CLI11::CLI11)
+target_link_libraries(mgclient PRIVATE mg_client mg_proto CLI11::CLI11
+                      nlohmann_json::nlohmann_json)

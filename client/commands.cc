@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "client/backoff.h"
+#include "client/error_output.h"
 #include "client/exit_codes.h"
 #include "client/idempotency_key.h"
 #include "client/job_format.h"
@@ -34,38 +36,21 @@ bool IsImage(const fs::path& p) {
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
 }
 
-const char* StatusCodeName(grpc::StatusCode code) {
-  static const char* const kNames[] = {"OK",
-                                       "CANCELLED",
-                                       "UNKNOWN",
-                                       "INVALID_ARGUMENT",
-                                       "DEADLINE_EXCEEDED",
-                                       "NOT_FOUND",
-                                       "ALREADY_EXISTS",
-                                       "PERMISSION_DENIED",
-                                       "RESOURCE_EXHAUSTED",
-                                       "FAILED_PRECONDITION",
-                                       "ABORTED",
-                                       "OUT_OF_RANGE",
-                                       "UNIMPLEMENTED",
-                                       "INTERNAL",
-                                       "UNAVAILABLE",
-                                       "DATA_LOSS",
-                                       "UNAUTHENTICATED"};
-  int i = static_cast<int>(code);
-  return i >= 0 && i <= 16 ? kNames[i] : "UNKNOWN";
-}
-
-int Fail(const grpc::Status& s, const std::string& what) {
-  std::cerr << "mgclient: " << what << ": " << s.error_message() << " ["
-            << StatusCodeName(s.error_code()) << "]\n";
-  return ExitCodeFor(s);
+// A local error: printed like a refused call's, without a reason.
+int FailLocally(int exit_code, const std::string& message, bool json) {
+  PrintError(
+      "",
+      LocalError(exit_code == kExitUsage ? grpc::StatusCode::INVALID_ARGUMENT
+                                         : grpc::StatusCode::UNKNOWN,
+                 message),
+      json);
+  return exit_code;
 }
 
 // The files to upload: a folder's photos and calibration files, or the
 // listed files themselves.
 bool CollectFiles(const std::vector<std::string>& inputs,
-                  std::vector<fs::path>* files) {
+                  std::vector<fs::path>* files, bool json) {
   std::error_code ec;
   if (inputs.size() == 1 && fs::is_directory(inputs[0], ec)) {
     for (const auto& entry : fs::directory_iterator(inputs[0], ec)) {
@@ -80,7 +65,7 @@ bool CollectFiles(const std::vector<std::string>& inputs,
   } else {
     for (const std::string& in : inputs) {
       if (!fs::is_regular_file(in, ec)) {
-        std::cerr << "mgclient: " << in << " is not a file or folder\n";
+        FailLocally(kExitUsage, in + " is not a file or folder", json);
         return false;
       }
       files->push_back(in);
@@ -93,14 +78,14 @@ bool CollectFiles(const std::vector<std::string>& inputs,
 // Streams events until the job ends; the exit code follows its final state.
 int StreamEvents(const Connection& c, const std::string& id, bool json,
                  bool quiet) {
-  EventPrinter printer(json, ShowProgress(quiet), quiet);
+  EventPrinter printer(json, quiet);
   pb::JobState last = pb::JOB_STATE_UNSPECIFIED;
   grpc::Status s = WatchResuming(c, id, [&](const pb::JobEvent& event) {
     printer.Print(event);
     if (event.kind() == pb::STATE) last = event.state();
   });
   printer.Finish();
-  if (!s.ok()) return Fail(s, "watch " + id);
+  if (!s.ok()) return FailedCall(s, "watch " + id, json);
   switch (last) {
     case pb::SUCCEEDED:
       return kExitOk;
@@ -109,8 +94,8 @@ int StreamEvents(const Connection& c, const std::string& id, bool json,
     case pb::CANCELLED:
       return kExitJobCancelled;
     default:
-      std::cerr << "mgclient: watch of " << id << " ended before the job did\n";
-      return kExitError;
+      return FailLocally(kExitError,
+                         "watch of " + id + " ended before the job did", json);
   }
 }
 
@@ -118,7 +103,7 @@ int StreamEvents(const Connection& c, const std::string& id, bool json,
 
 int Submit(const Connection& c, const SubmitArgs& args, bool json) {
   std::vector<fs::path> files;
-  if (!CollectFiles(args.inputs, &files)) return kExitUsage;
+  if (!CollectFiles(args.inputs, &files, json)) return kExitUsage;
   pb::SubmitHeader header;
   *header.mutable_options() = args.options;
   header.set_label(args.label);
@@ -133,19 +118,17 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
     pb::FileInfo* info = header.add_files();
     info->set_name(f.filename().string());
     info->set_size(static_cast<int64_t>(fs::file_size(f, ec)));
-    if (ec) {
-      std::cerr << "mgclient: cannot read " << f << "\n";
-      return kExitUsage;
-    }
+    if (ec) return FailLocally(kExitUsage, "cannot read " + f.string(), json);
     has_calibration |= kCalibration.count(f.filename().string()) > 0;
   }
   if (args.frame_size_cm > 0) {
     header.mutable_raw_photos()->set_frame_size_cm(args.frame_size_cm);
     header.mutable_raw_photos()->set_frame_depth_cm(args.frame_depth_cm);
   } else if (!has_calibration && !files.empty()) {
-    std::cerr << "mgclient: no calibration files (camera_pos.txt, ...): for "
-                 "raw photos of the tag frame pass --frame-size-cm\n";
-    return kExitUsage;
+    return FailLocally(kExitUsage,
+                       "no calibration files (camera_pos.txt, ...): for raw "
+                       "photos of the tag frame pass --frame-size-cm",
+                       json);
   }
 
   // A file that changed since it was measured is sent as it is now; the
@@ -162,10 +145,8 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
     streams.reserve(files.size());  // uploads point into it
     for (const fs::path& f : files) {
       streams.emplace_back(f, std::ios::binary);
-      if (!streams.back()) {
-        std::cerr << "mgclient: cannot read " << f << "\n";
-        return kExitUsage;
-      }
+      if (!streams.back())
+        return FailLocally(kExitUsage, "cannot read " + f.string(), json);
       uploads.push_back({f.filename().string(), &streams.back()});
     }
     c.WaitUntilConnected();
@@ -178,7 +159,7 @@ int Submit(const Connection& c, const SubmitArgs& args, bool json) {
         [&meter](int64_t bytes, int done) { meter.Update(bytes, done); });
     meter.Finish();
   } while (!s.ok() && backoff.Retry(s));
-  if (!s.ok()) return Fail(s, "submit");
+  if (!s.ok()) return FailedCall(s, "submit", json);
   if (json) {
     std::cout << ToJsonLine(job) << std::endl;
   } else {
@@ -203,20 +184,21 @@ int Get(const Connection& c, const std::string& id, bool json) {
   request.set_id(id);
   pb::Job job;
   grpc::Status s = stub->GetJob(ctx.get(), request, &job);
-  if (!s.ok()) return Fail(s, "get " + id);
+  if (!s.ok()) return FailedCall(s, "get " + id, json);
   std::cout << (json ? ToJsonLine(job) + "\n" : DescribeJob(job, NowUnixMs()));
   return kExitOk;
 }
 
-int List(const Connection& c, const std::string& state, int limit, bool json) {
+int List(const Connection& c, const ListArgs& args, bool json) {
   pb::ListJobsRequest request;
-  if (!state.empty()) {
+  const int limit = args.limit;
+  request.set_label_filter(args.label);
+  if (!args.state.empty()) {
     pb::JobState filter;
-    std::string upper = state;
+    std::string upper = args.state;
     std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
     if (!pb::JobState_Parse(upper, &filter)) {
-      std::cerr << "mgclient: unknown state " << state << "\n";
-      return kExitUsage;
+      return FailLocally(kExitUsage, "unknown state " + args.state, json);
     }
     request.set_state_filter(filter);
   }
@@ -230,7 +212,7 @@ int List(const Connection& c, const std::string& state, int limit, bool json) {
     auto ctx = c.Context(true);
     pb::ListJobsResponse reply;
     grpc::Status s = stub->ListJobs(ctx.get(), request, &reply);
-    if (!s.ok()) return Fail(s, "list");
+    if (!s.ok()) return FailedCall(s, "list", json);
     for (const pb::Job& job : reply.jobs()) {
       if (json) {
         std::cout << ToJsonLine(job) << "\n";
@@ -258,7 +240,7 @@ int Cancel(const Connection& c, const std::string& id, bool json) {
   request.set_id(id);
   pb::Job job;
   grpc::Status s = stub->CancelJob(ctx.get(), request, &job);
-  if (!s.ok()) return Fail(s, "cancel " + id);
+  if (!s.ok()) return FailedCall(s, "cancel " + id, json);
   if (json) {
     std::cout << ToJsonLine(job) << "\n";
   } else {
@@ -288,10 +270,10 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
     bool safe = !rel.empty() && rel.is_relative();
     for (const auto& part : rel) safe &= part != "..";
     if (!safe) {
-      std::cerr << "mgclient: refusing unsafe path " << chunk.name() << "\n";
       ctx->TryCancel();
       reader->Finish();
-      return kExitError;
+      return FailLocally(kExitError, "refusing unsafe path " + chunk.name(),
+                         json);
     }
     if (chunk.name() != current) {
       out.close();
@@ -299,10 +281,9 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
       fs::create_directories(target.parent_path());
       out.open(target, std::ios::binary | std::ios::trunc);
       if (!out) {
-        std::cerr << "mgclient: cannot write " << target << "\n";
         ctx->TryCancel();
         reader->Finish();
-        return kExitError;
+        return FailLocally(kExitError, "cannot write " + target.string(), json);
       }
       current = chunk.name();
       ++files;
@@ -315,7 +296,7 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
   meter.Finish();
   out.close();
   grpc::Status s = reader->Finish();
-  if (!s.ok()) return Fail(s, "download " + id);
+  if (!s.ok()) return FailedCall(s, "download " + id, json);
   if (json) {
     std::cout << "{\"id\":\"" << id << "\",\"files\":" << files
               << ",\"bytes\":" << bytes << "}\n";
@@ -326,14 +307,22 @@ int Download(const Connection& c, const std::string& id, const std::string& dir,
   return kExitOk;
 }
 
-int Delete(const Connection& c, const std::string& id) {
+int Delete(const Connection& c, const std::string& id, bool json) {
   auto stub = pb::MaterialGan::NewStub(c.channel());
   auto ctx = c.Context(true);
   pb::DeleteJobRequest request;
   request.set_id(id);
   pb::DeleteJobResponse reply;
   grpc::Status s = stub->DeleteJob(ctx.get(), request, &reply);
-  if (!s.ok()) return Fail(s, "delete " + id);
+  if (!s.ok()) return FailedCall(s, "delete " + id, json);
+  if (json) {
+    std::cout << nlohmann::json({{"id", id}, {"deleted", true}})
+                     .dump(-1, ' ', false,
+                           nlohmann::json::error_handler_t::replace)
+              << "\n";
+  } else {
+    std::cout << "deleted " << id << "\n";
+  }
   return kExitOk;
 }
 
@@ -343,7 +332,7 @@ int DeleteTenant(const Connection& c, bool json) {
   pb::DeleteTenantDataResponse reply;
   grpc::Status s =
       stub->DeleteTenantData(ctx.get(), pb::DeleteTenantDataRequest(), &reply);
-  if (!s.ok()) return Fail(s, "delete-all");
+  if (!s.ok()) return FailedCall(s, "delete-all", json);
   if (json) {
     std::cout << ToJsonLine(reply) << "\n";
   } else {
@@ -359,7 +348,7 @@ int Health(const Connection& c, const std::string& service, bool json) {
   request.set_service(service);
   grpc::health::v1::HealthCheckResponse reply;
   grpc::Status s = stub->Check(ctx.get(), request, &reply);
-  if (!s.ok()) return Fail(s, "health");
+  if (!s.ok()) return FailedCall(s, "health", json);
   if (json) {
     std::cout << ToJsonLine(reply) << "\n";
   } else {

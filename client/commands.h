@@ -24,11 +24,17 @@ struct SubmitArgs {
 int Submit(const Connection& c, const SubmitArgs& args, bool json);
 int Watch(const Connection& c, const std::string& id, bool json, bool quiet);
 int Get(const Connection& c, const std::string& id, bool json);
-int List(const Connection& c, const std::string& state, int limit, bool json);
+struct ListArgs {
+  std::string state;  // only jobs in this state ("" all)
+  std::string label;  // only jobs with exactly this label ("" all)
+  int limit = 0;      // at most this many (0 all)
+};
+
+int List(const Connection& c, const ListArgs& args, bool json);
 int Cancel(const Connection& c, const std::string& id, bool json);
 int Download(const Connection& c, const std::string& id, const std::string& dir,
              bool final_only, bool json, bool quiet);
-int Delete(const Connection& c, const std::string& id);
+int Delete(const Connection& c, const std::string& id, bool json);
 int DeleteTenant(const Connection& c, bool json);
 int Health(const Connection& c, const std::string& service, bool json);
 

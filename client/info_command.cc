@@ -3,6 +3,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "client/error_output.h"
 #include "client/exit_codes.h"
 #include "client/job_format.h"
 #include "client/output.h"
@@ -75,10 +76,7 @@ int Info(const Connection& c, bool json) {
   pb::ServerInfo info;
   grpc::Status s =
       stub->GetServerInfo(ctx.get(), pb::GetServerInfoRequest(), &info);
-  if (!s.ok()) {
-    std::cerr << "mgclient: info: " << s.error_message() << "\n";
-    return ExitCodeFor(s);
-  }
+  if (!s.ok()) return FailedCall(s, "info", json);
   std::cout << (json ? ToJsonLine(info) + "\n" : Describe(info));
   return kExitOk;
 }

@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "client/display_width.h"
+
 namespace mg::client {
 
 namespace {
@@ -25,22 +27,6 @@ std::string Join(const std::vector<std::string>& parts, const char* sep) {
   std::string out;
   for (const std::string& p : parts) out += (out.empty() ? "" : sep) + p;
   return out;
-}
-
-// The first `n` bytes of `s` without splitting a UTF-8 sequence, "..." when
-// cut, so a long label cannot break the table.
-std::string Clip(const std::string& s, size_t n) {
-  if (s.size() <= n) return s;
-  size_t end = n - 3;
-  while (end > 0 && (static_cast<unsigned char>(s[end]) & 0xC0) == 0x80) --end;
-  return s.substr(0, end) + "...";
-}
-
-// Display width in terminal columns: UTF-8 continuation bytes take none.
-size_t Columns(const std::string& s) {
-  return static_cast<size_t>(std::count_if(s.begin(), s.end(), [](char c) {
-    return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
-  }));
 }
 
 std::string Lower(std::string s) {
@@ -69,6 +55,9 @@ std::string Timestamp(int64_t unix_ms) {
   std::strftime(buf, sizeof(buf), "%Y-%m-%d %H:%M:%S UTC", &tm);
   return buf;
 }
+
+// A longer label is cut in the job table.
+constexpr size_t kLabelColumns = 24;
 
 // Values of a job block start in this column; a result block's, indented
 // by two, one column further.
@@ -266,7 +255,7 @@ std::string FormatJobTable(const std::vector<pb::Job>& jobs, int64_t now_ms) {
         job.state() == pb::QUEUED || job.state() == pb::RUNNING;
     rows.push_back(
         {job.id(), StateName(job.state()), MethodName(job),
-         job.label().empty() ? "-" : Clip(job.label(), 24),
+         job.label().empty() ? "-" : ClipToWidth(job.label(), kLabelColumns),
          FormatAgo(job.created_unix_ms(), now_ms),
          duration >= 0 ? FormatDuration(duration) : "-",
          job.state() == pb::QUEUED
@@ -278,14 +267,14 @@ std::string FormatJobTable(const std::vector<pb::Job>& jobs, int64_t now_ms) {
   std::vector<size_t> width(header.size(), 0);
   for (const auto& row : rows)
     for (size_t c = 0; c < row.size(); ++c)
-      width[c] = std::max(width[c], Columns(row[c]));
+      width[c] = std::max(width[c], DisplayWidth(row[c]));
   std::ostringstream o;
   for (const auto& row : rows) {
     std::string line;
     for (size_t c = 0; c < row.size(); ++c) {
       line += row[c];
       if (c + 1 < row.size())
-        line += std::string(width[c] - Columns(row[c]) + 2, ' ');
+        line += std::string(width[c] - DisplayWidth(row[c]) + 2, ' ');
     }
     o << line << "\n";
   }

@@ -1,13 +1,16 @@
 #include "client/output.h"
 
 #include <google/protobuf/util/json_util.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
 
+#include "client/display_width.h"
 #include "client/job_format.h"
+#include "client/progress_line.h"
 
 namespace mg::client {
 
@@ -25,38 +28,38 @@ std::string ToJsonLine(const google::protobuf::Message& message) {
 
 namespace {
 
-std::string Losses(const pb::JobEvent& e) {
-  std::ostringstream o;
-  for (const char* term : {"total", "mse", "vgg"}) {
-    auto it = e.losses().find(term);
-    if (it != e.losses().end()) {
-      char buf[48];
-      std::snprintf(buf, sizeof(buf), " %s=%.4g", term, it->second);
-      o << buf;
-    }
+const char* StateColour(pb::JobState state) {
+  switch (state) {
+    case pb::SUCCEEDED:
+      return kGreen;
+    case pb::FAILED:
+      return kRed;
+    default:
+      return kYellow;
   }
-  return o.str();
 }
 
-std::string Plain(const pb::JobEvent& e) {
+std::string Plain(const pb::JobEvent& e, bool colour) {
   std::ostringstream o;
   o << e.job_id() << " ";
   switch (e.kind()) {
     case pb::STATE:
-      o << pb::JobState_Name(e.state());
+      o << Coloured(
+          pb::JobState_Name(e.state()), StateColour(e.state()),
+          colour && e.state() != pb::RUNNING && e.state() != pb::QUEUED);
       if (!e.message().empty()) o << ": " << e.message();
       if (e.eta_seconds() > 0)
         o << " (eta " << FormatDuration(e.eta_seconds()) << ")";
       break;
     case pb::WARNING:
-      o << "warning: " << e.message();
+      o << Coloured("warning:", kYellow, colour) << " " << e.message();
       break;
     default:
       o << e.stage();
       if (!e.start().empty()) o << " " << e.start();
       if (e.resolution() > 0) o << " @" << e.resolution();
-      if (e.iteration() > 0) o << " it " << e.iteration() << "/" << e.budget();
-      o << Losses(e);
+      if (e.iteration() > 0) o << " it " << StepCount(e);
+      for (const std::string& term : LossTerms(e)) o << " " << term;
       if (e.eta_seconds() > 0) o << " eta " << FormatDuration(e.eta_seconds());
   }
   return o.str();
@@ -64,29 +67,27 @@ std::string Plain(const pb::JobEvent& e) {
 
 }  // namespace
 
+EventPrinter::EventPrinter(bool json, bool quiet)
+    : json_(json),
+      quiet_(quiet),
+      progress_(quiet ? TerminalStyle() : StyleOf(STDERR_FILENO)),
+      result_columns_(
+          StyleOf(STDOUT_FILENO).redraw ? TerminalColumns(STDOUT_FILENO) : 0) {}
+
 void EventPrinter::Print(const pb::JobEvent& e) {
-  // Keeps proxies from cutting a quiet stream; nothing for the reader.
-  if (e.kind() == pb::EVENT_KIND_HEARTBEAT) return;
   if (json_) {
     std::cout << ToJsonLine(e) << std::endl;
     return;
   }
   if (quiet_ && e.kind() == pb::PROGRESS) return;
   bool step = e.kind() == pb::PROGRESS && e.iteration() > 0;
-  if (tty_ && step) {
-    const int width = 30;
-    double frac =
-        e.budget() > 0
-            ? std::min(1.0, static_cast<double>(e.iteration()) / e.budget())
-            : 0;
-    int filled = static_cast<int>(frac * width);
-    std::cerr << "\r\033[K[" << std::string(filled, '#')
-              << std::string(width - filled, '.') << "] " << e.stage() << " "
-              << e.start() << " " << e.iteration() << "/" << e.budget()
-              << Losses(e);
-    if (e.eta_seconds() > 0)
-      std::cerr << " eta " << FormatDuration(e.eta_seconds());
-    std::cerr << std::flush;
+  // A step of a known budget redraws the bar; others (the final "done")
+  // get a line of their own under it.
+  if (progress_.redraw && step && e.budget() > 0) {
+    std::cerr << "\r\033[K"
+              << ProgressLine(e, TerminalColumns(STDERR_FILENO),
+                              progress_.colour)
+              << std::flush;
     bar_open_ = true;
     return;
   }
@@ -100,11 +101,17 @@ void EventPrinter::Print(const pb::JobEvent& e) {
   }
   Finish();
   if (e.kind() == pb::SUMMARY) {  // the result, for the reader: stdout
-    std::cout << FormatResult(e.summary_json()) << std::flush;
+    std::cout << WrapToWidth(FormatResult(e.summary_json()), result_columns_)
+              << std::flush;
     return;
   }
-  // Not a terminal: the progress lines are the output (a log, a pipe).
-  (tty_ ? std::cerr : std::cout) << Plain(e) << std::endl;
+  if (progress_.redraw) {
+    std::cerr << WrapToWidth(Plain(e, progress_.colour),
+                             TerminalColumns(STDERR_FILENO))
+              << std::endl;
+  } else {  // the progress lines are the output (a log, a pipe)
+    std::cout << Plain(e, false) << std::endl;
+  }
 }
 
 void EventPrinter::Finish() {

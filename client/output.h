@@ -5,6 +5,7 @@
 #include <chrono>
 #include <string>
 
+#include "client/terminal.h"
 #include "materialgan/v1/materialgan.pb.h"
 
 namespace mg::client {
@@ -14,19 +15,21 @@ namespace pb = ::materialgan::v1;
 // One-line JSON with proto field names and enum names ("state":"QUEUED").
 std::string ToJsonLine(const google::protobuf::Message& message);
 
-// Renders watch events: JSON lines on stdout with --json; otherwise a
-// redrawn bar on a terminal (stderr) or throttled plain lines (stdout), and the
-// final summary as a result block (job_format.h) on stdout.
+// Renders watch events: JSON lines on stdout with --json; otherwise a bar
+// redrawn on stderr when it is a terminal that can (terminal.h), or
+// throttled plain lines on stdout, and the final summary as a result block
+// (job_format.h) on stdout, wrapped to its width when it is a terminal.
 class EventPrinter {
  public:
   // `quiet`: no progress at all, only states, warnings and the result.
-  EventPrinter(bool json, bool tty, bool quiet = false)
-      : json_(json), tty_(tty), quiet_(quiet) {}
+  EventPrinter(bool json, bool quiet);
   void Print(const pb::JobEvent& event);
   void Finish();  // ends the bar's line
 
  private:
-  bool json_, tty_, quiet_;
+  bool json_, quiet_;
+  TerminalStyle progress_;  // stderr's, when progress is shown there
+  int result_columns_;      // stdout's width; 0: not a terminal
   bool bar_open_ = false;
   std::chrono::steady_clock::time_point last_plain_{};
 };

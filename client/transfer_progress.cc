@@ -2,7 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+
+#include "client/display_width.h"
+#include "client/terminal.h"
 
 namespace mg::client {
 
@@ -14,9 +18,17 @@ std::string Megabytes(int64_t bytes) {
   return buf;
 }
 
+// The meter's line cut to the terminal, whose last column would wrap.
+std::string Fitted(const std::string& line) {
+  return ClipToWidth(line, static_cast<size_t>(std::max(
+                               TerminalColumns(STDERR_FILENO) - 1, 1)));
+}
+
 }  // namespace
 
-bool ShowProgress(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
+bool ShowProgress(bool quiet) {
+  return !quiet && StyleOf(STDERR_FILENO).redraw;
+}
 
 TransferProgress::TransferProgress(std::string verb, int64_t total_bytes,
                                    int total_files, bool enabled,
@@ -51,14 +63,15 @@ void TransferProgress::Update(int64_t bytes, int files) {
   last_draw_ = now;
   drawn_ = true;
   out_ << "\r\033[K"
-       << Line(std::chrono::duration<double>(now - start_).count())
+       << Fitted(Line(std::chrono::duration<double>(now - start_).count()))
        << std::flush;
 }
 
 void TransferProgress::Finish() {
   if (!enabled_ || !drawn_) return;
   out_ << "\r\033[K"
-       << Line(std::chrono::duration<double>(Clock::now() - start_).count())
+       << Fitted(Line(
+              std::chrono::duration<double>(Clock::now() - start_).count()))
        << "\n"
        << std::flush;
   drawn_ = false;

@@ -10,7 +10,8 @@
 
 namespace mg::client {
 
-// Whether progress goes to stderr: a terminal and no --quiet.
+// Whether progress goes to stderr: a terminal that can redraw a line
+// (terminal.h) and no --quiet.
 bool ShowProgress(bool quiet);
 
 class TransferProgress {

@@ -6,6 +6,7 @@ include(GoogleTest)
 # so ctest never runs a stale or missing tool.
 set(MG_TEST_TOOLS_service mgserver mgclient mg_fsync_log)
 set(MG_TEST_TOOLS_deploy mgserver mgclient)
+set(MG_TEST_TOOLS_client mgserver mgclient)
 set(MG_TEST_TOOLS_bench mgbench)
 set(MG_TEST_TOOLS_render mgrender)
 set(MG_TEST_TOOLS_generator mgmodel)
@@ -25,11 +26,18 @@ foreach(dir ${MG_TEST_DIRS})
       add_executable(test_${area} ${srcs})
       target_link_libraries(test_${area} PRIVATE mg_io GTest::gtest
                             GTest::gmock GTest::gtest_main)
-      if(TARGET mg_service AND area MATCHES "^(service|deploy)$")
+      if(TARGET mg_service AND area MATCHES "^(service|deploy|client)$")
         target_link_libraries(test_${area} PRIVATE mg_service)
       endif()
       if(area MATCHES "^(service|client)$")
         target_link_libraries(test_${area} PRIVATE mg_client)
+      endif()
+      if(area STREQUAL "client")
+        # mgclient against a live mgserver: the service tests' helpers.
+        file(GLOB helpers CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cc)
+        list(FILTER helpers EXCLUDE REGEX "_test\\.cc$")
+        target_sources(test_${area} PRIVATE ${helpers})
       endif()
       if(area STREQUAL "service")
         # Raw-photo submissions use the registration tests' synthetic photos.
