@@ -38,26 +38,28 @@ TEST_F(Utf8Widths, ClipKeepsWholeCharactersWithinTheWidth) {
 }
 
 TEST_F(Utf8Widths, JobTableAlignsWideLabels) {
+  const std::string wide =
+      "\xe6\x9d\x90\xe8\xb3\xaa\xe3\x83\x86\xe3\x82\xb9\xe3\x83\x88";  // 10
+                                                                       // columns
+  const std::string emoji = "\xf0\x9f\x8e\xa8 paint";  // 8 columns
   pb::Job a, b, c;
   a.set_id("j-1");
-  a.set_label("\xe6\x9d\x90\xe8\xb3\xaa\xe3\x83\x86\xe3\x82\xb9\xe3\x83\x88");
+  a.set_label(wide);
   b.set_id("j-2");
-  b.set_label("\xf0\x9f\x8e\xa8 paint");
+  b.set_label(emoji);
   c.set_id("j-3");
   c.set_label("plain");
   const std::string table = FormatJobTable({a, b, c}, 1797328800000);
-  std::istringstream lines(table);
-  std::string line;
-  std::vector<size_t> created_columns;
-  while (std::getline(lines, line)) {
-    // The column after LABEL starts at the same display column on every row.
-    const size_t at = line.find(line.rfind("ID", 0) == 0 ? "CREATED" : "-  ");
-    ASSERT_NE(at, std::string::npos) << line;
-    created_columns.push_back(DisplayWidth(line.substr(0, at)));
-  }
-  ASSERT_EQ(created_columns.size(), 4u) << table;
-  for (size_t column : created_columns)
-    EXPECT_EQ(column, created_columns[0]) << table;
+  // LABEL is 10 columns wide (the CJK label) plus two spaces before CREATED
+  // ("-": never created); the padding is counted by hand here.
+  EXPECT_NE(table.find("LABEL" + std::string(7, ' ') + "CREATED"),
+            std::string::npos)
+      << table;
+  EXPECT_NE(table.find(wide + "  -"), std::string::npos) << table;
+  EXPECT_NE(table.find(emoji + std::string(4, ' ') + "-"), std::string::npos)
+      << table;
+  EXPECT_NE(table.find("plain" + std::string(7, ' ') + "-"), std::string::npos)
+      << table;
 }
 
 pb::JobEvent Step(int iteration, int budget) {
