@@ -320,6 +320,22 @@ func download(ctx context.Context, client pb.MaterialGanClient, id, outDir strin
 	}
 }
 
+// parseInterspersed parses flags before and after the positional
+// arguments (the flag package stops at the first one) and returns those.
+func parseInterspersed(flags *flag.FlagSet, args []string) ([]string, error) {
+	var positional []string
+	for {
+		if err := flags.Parse(args); err != nil {
+			return nil, err
+		}
+		if flags.NArg() == 0 {
+			return positional, nil
+		}
+		positional = append(positional, flags.Arg(0))
+		args = flags.Args()[1:]
+	}
+}
+
 func run() int {
 	server := flag.String("server", "", "HOST:PORT")
 	token := flag.String("token", os.Getenv("MG_TOKEN"), "bearer token")
@@ -327,8 +343,8 @@ func run() int {
 	resolution := flag.Int("resolution", 0, "working size; 0 = the server's default")
 	breakAfter := flag.Int("break-stream-after", 0,
 		"drop the watch stream after every N events, to exercise resuming")
-	flag.Parse()
-	if *server == "" || flag.NArg() != 2 {
+	args, err := parseInterspersed(flag.CommandLine, os.Args[1:])
+	if err != nil || *server == "" || len(args) != 2 {
 		fmt.Fprintln(os.Stderr, "usage: go run ./examples/go --server HOST:PORT [--token T] "+
 			"[--iterations N] CAPTURE_DIR OUT_DIR")
 		return exitUsage
@@ -360,7 +376,7 @@ func run() int {
 		}
 		return exitError
 	}
-	job, err := submit(ctx, client, flag.Arg(0), options)
+	job, err := submit(ctx, client, args[0], options)
 	if err != nil {
 		return fail(err)
 	}
@@ -380,7 +396,7 @@ func run() int {
 		fmt.Fprintln(os.Stderr, "job CANCELLED")
 		return exitJobCancelled
 	}
-	files, err := download(ctx, client, job.Id, flag.Arg(1))
+	files, err := download(ctx, client, job.Id, args[1])
 	if err != nil {
 		return fail(err)
 	}
