@@ -21,6 +21,7 @@
 
 #include "client/upload.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/service/summary_schema.h"
 
 namespace mg::testing {
 
@@ -83,8 +84,15 @@ std::shared_ptr<grpc::Channel> FastChannel(const std::string& address) {
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(),
-                                   args);
+  // Every summary a test receives is checked against the published schema
+  // (tests/service/summary_schema.h).
+  std::vector<
+      std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>>
+      interceptors;
+  interceptors.push_back(SummaryRecorder());
+  return grpc::experimental::CreateCustomChannelWithInterceptors(
+      address, grpc::InsecureChannelCredentials(), args,
+      std::move(interceptors));
 }
 
 }  // namespace
