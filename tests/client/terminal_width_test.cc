@@ -1,9 +1,14 @@
 // Terminal-aware output without a terminal: display widths (wcwidth), the
-// progress bar fitted to 20-200 columns, line wrapping, the job table with
-// wide characters, and when to redraw and colour.
+// progress bar fitted to 12-200 columns, line wrapping, the job table with
+// wide characters, when to redraw and colour, and the width of a
+// pseudo-terminal read again after SIGWINCH.
 #include <gtest/gtest.h>
+#include <pty.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include <clocale>
+#include <csignal>
 #include <sstream>
 
 #include "client/display_width.h"
@@ -141,6 +146,39 @@ TEST(TerminalStyle, RedrawOnlyOnCapableTerminalsColourWithoutNoColor) {
   EXPECT_FALSE(s.redraw);
   EXPECT_FALSE(s.colour);
   EXPECT_TRUE(StyleFor(true, "xterm", "").colour);  // empty NO_COLOR: unset
+}
+
+// A pseudo-terminal on stdin (fd 0; the tests read nothing from it) of a
+// given width, restored afterwards.
+class PseudoTerminalOnStdin : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(openpty(&master_, &slave_, nullptr, nullptr, nullptr), 0);
+    saved_stdin_ = dup(STDIN_FILENO);
+    ASSERT_EQ(dup2(slave_, STDIN_FILENO), STDIN_FILENO);
+  }
+  void TearDown() override {
+    dup2(saved_stdin_, STDIN_FILENO);
+    for (int fd : {saved_stdin_, slave_, master_}) close(fd);
+  }
+  void Resize(int columns) {
+    winsize size{};
+    size.ws_row = 24;
+    size.ws_col = static_cast<unsigned short>(columns);
+    ASSERT_EQ(ioctl(slave_, TIOCSWINSZ, &size), 0);
+  }
+  int master_ = -1, slave_ = -1, saved_stdin_ = -1;
+};
+
+TEST_F(PseudoTerminalOnStdin, WidthIsReadAgainAfterSigwinch) {
+  WatchWindowSize();
+  Resize(100);
+  raise(SIGWINCH);
+  EXPECT_EQ(TerminalColumns(STDIN_FILENO), 100);
+  Resize(60);  // the kernel signals the terminal's foreground group only
+  EXPECT_EQ(TerminalColumns(STDIN_FILENO), 100) << "cached until SIGWINCH";
+  raise(SIGWINCH);
+  EXPECT_EQ(TerminalColumns(STDIN_FILENO), 60);
 }
 
 }  // namespace
