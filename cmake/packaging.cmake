@@ -90,7 +90,8 @@ set(CPACK_COMPONENT_SERVER_DESCRIPTION
 set(CPACK_DEBIAN_SERVER_PACKAGE_DEPENDS
     "mgserve-client (= ${PROJECT_VERSION})")
 include(CPack)
-# tests/packaging installs this tree and reads the generated completions.
+# tests/packaging installs this tree (the tools and their docs, the
+# descriptor set) and reads the generated completions.
 if(TARGET test_packaging)
-  add_dependencies(test_packaging mg_docs)
+  add_dependencies(test_packaging mg_docs mg_descriptor_set)
 endif()
