@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <vector>
 
@@ -20,10 +21,17 @@ constexpr int kResolution = 256;
 constexpr double kDistanceCm = 17.0;
 constexpr double kMaterialSideCm = 7.0;
 constexpr double kLightPower = 1500.0;
-// The first step of a fit pays for lazy initialisation (thread pools, the
-// heap growing): it is run and not counted.
-constexpr int kWarmupSteps = 1;
-constexpr int kTimedSteps = 4;
+// The steps a calibration fit runs: the first ones pay for lazy
+// initialisation (thread pools, the heap growing, a fresh process paging in
+// LibTorch's kernels: the first calibration after a build timed 1.0 s a
+// step, the next ones 0.11-0.13 s) and are not counted. Per-pixel steps are
+// cheap and come first, so they warm the process and more of them even out
+// a loaded machine; a public-size generator step takes 3-9 s here, so two
+// keep start-up short.
+struct StepCount {
+  int warmup, timed;
+};
+constexpr StepCount kPixelSteps{2, 4}, kLatentSteps{1, 2};
 
 Capture SyntheticCapture() {
   Capture c;
@@ -31,8 +39,7 @@ Capture SyntheticCapture() {
   c.images = 0.2 + 0.6 * torch::rand({kViews, 3, kResolution, kResolution});
   auto opts = torch::TensorOptions().dtype(torch::kFloat64);
   // Cameras on a small circle above the material, the flash beside each.
-  const torch::Tensor angle =
-      torch::arange(kViews, opts) * (2 * M_PI / kViews);
+  const torch::Tensor angle = torch::arange(kViews, opts) * (2 * M_PI / kViews);
   const torch::Tensor xy = torch::stack({angle.cos(), angle.sin()}, 1) * 2.0;
   c.lighting.camera_pos =
       torch::cat({xy, torch::full({kViews, 1}, kDistanceCm, opts)}, 1);
@@ -45,21 +52,26 @@ Capture SyntheticCapture() {
 
 class StepTimes : public ProgressSink {
  public:
+  explicit StepTimes(int warmup) : warmup_(warmup) {}
   void OnProgress(const ProgressEvent& e) override {
     if (e.kind != ProgressKind::kStep || !(e.step_seconds > 0)) return;
     seconds_.push_back(e.step_seconds);
     resolution_ = e.resolution;
   }
   int resolution() const { return resolution_; }
-  // The mean of the steps after the warm-up; < 0 when none was seen.
-  double Mean() const {
-    if (seconds_.size() <= kWarmupSteps) return -1;
-    double sum = 0;
-    for (size_t i = kWarmupSteps; i < seconds_.size(); ++i) sum += seconds_[i];
-    return sum / (seconds_.size() - kWarmupSteps);
+  // The median of the steps after the warm-up (the lower one of an even
+  // count): a step slowed by a page-in or a neighbour does not count;
+  // < 0 when none was seen.
+  double Median() const {
+    if (static_cast<int>(seconds_.size()) <= warmup_) return -1;
+    std::vector<double> timed(seconds_.begin() + warmup_, seconds_.end());
+    const auto middle = timed.begin() + (timed.size() - 1) / 2;
+    std::nth_element(timed.begin(), middle, timed.end());
+    return *middle;
   }
 
  private:
+  const int warmup_;
   std::vector<double> seconds_;
   int resolution_ = 0;
 };
@@ -71,40 +83,43 @@ StatusOr<double> TimeSteps(const Capture& capture, const Model* model,
   ReconstructOptions o;
   o.method = method;
   o.init = InitMode::kMean;  // one start, no trial race, no derived start
-  o.iterations = kWarmupSteps + kTimedSteps;
+  const StepCount steps =
+      method == Method::kPerPixel ? kPixelSteps : kLatentSteps;
+  o.iterations = steps.warmup + steps.timed;
   o.refine_resolutions = {0};
   o.working_resolution = kResolution;
-  StepTimes times;
+  StepTimes times(steps.warmup);
   CancelToken never;
-  MG_RETURN_IF_ERROR(
-      Reconstruct(capture, model, o, &times, &never).status());
-  const double mean = times.Mean();
-  if (mean < 0) return InternalError("the calibration fit reported no steps");
+  MG_RETURN_IF_ERROR(Reconstruct(capture, model, o, &times, &never).status());
+  const double median = times.Median();
+  if (median < 0) return InternalError("the calibration fit reported no steps");
   eta->ObserveStep(method == Method::kPerPixel ? pb::PERPIXEL : pb::MATERIALGAN,
-                   times.resolution(), mean);
-  return mean;
+                   times.resolution(), median);
+  return median;
+}
+
+StatusOr<StepCalibration> Calibrate(const Model* model, EtaEstimator* eta) {
+  const auto begin = std::chrono::steady_clock::now();
+  const Capture capture = SyntheticCapture();
+  StepCalibration out;
+  MG_ASSIGN_OR_RETURN(out.perpixel_step_s,
+                      TimeSteps(capture, nullptr, Method::kPerPixel, eta));
+  if (model != nullptr) {
+    MG_ASSIGN_OR_RETURN(out.materialgan_step_s,
+                        TimeSteps(capture, model, Method::kMaterialGan, eta));
+  }
+  out.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin)
+          .count();
+  return out;
 }
 
 }  // namespace
 
 StatusOr<StepCalibration> CalibrateStepTimes(const Model* model,
                                              EtaEstimator* eta) {
-  return CatchAll("timing steps for the ETA", [&]() -> StatusOr<StepCalibration> {
-    const auto begin = std::chrono::steady_clock::now();
-    const Capture capture = SyntheticCapture();
-    StepCalibration out;
-    MG_ASSIGN_OR_RETURN(out.perpixel_step_s,
-                        TimeSteps(capture, nullptr, Method::kPerPixel, eta));
-    if (model != nullptr) {
-      MG_ASSIGN_OR_RETURN(
-          out.materialgan_step_s,
-          TimeSteps(capture, model, Method::kMaterialGan, eta));
-    }
-    out.seconds = std::chrono::duration<double>(
-                      std::chrono::steady_clock::now() - begin)
-                      .count();
-    return out;
-  });
+  return CatchAll("timing steps for the ETA",
+                  [&] { return Calibrate(model, eta); });
 }
 
 }  // namespace mg::server

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/engine/optim/pixel_maps.h"
 #include "core/io/map_io.h"
@@ -197,6 +198,48 @@ TEST_F(EndToEnd, IdenticalSubmissionIsAnsweredFromCache) {
   pb::Job third;
   ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &third).ok());
   EXPECT_FALSE(third.from_cache());
+}
+
+// The cache answers only a submission whose photos are byte for byte the
+// same as a finished job's, with the same options: one pixel of one photo
+// changed, or two photos' contents swapped between their names, is a new
+// capture and runs.
+TEST_F(EndToEnd, CacheHitsOnlyForByteIdenticalPhotos) {
+  auto stub = server_->Stub();
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(kIterations, kSize);
+  header.mutable_options()->set_seed(5151);
+  const std::map<std::string, std::string> files = ReadFolder(capture_);
+  pb::Job first;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &first).ok());
+  ASSERT_TRUE(WaitForState(stub.get(), first.id(), pb::SUCCEEDED, 60));
+
+  std::map<std::string, std::string> one_pixel = files;
+  const std::string photo = "00.png";
+  ASSERT_TRUE(one_pixel.count(photo)) << "the synthetic capture has no " << photo;
+  const std::string& png = one_pixel.at(photo);
+  cv::Mat image = cv::imdecode(
+      std::vector<uchar>(png.begin(), png.end()), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(image.empty());
+  image.at<cv::Vec3b>(0, 0)[0] ^= 1;
+  std::vector<uchar> encoded;
+  ASSERT_TRUE(cv::imencode(".png", image, encoded));
+  one_pixel[photo] = std::string(encoded.begin(), encoded.end());
+
+  std::map<std::string, std::string> swapped = files;
+  std::swap(swapped.at("00.png"), swapped.at("01.png"));
+
+  for (const auto* changed : {&one_pixel, &swapped}) {
+    pb::Job job;
+    ASSERT_TRUE(SubmitFiles(stub.get(), header, *changed, &job).ok());
+    EXPECT_FALSE(job.from_cache())
+        << (changed == &one_pixel ? "one pixel changed" : "photos swapped");
+    EXPECT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60));
+  }
+  // The unchanged photos still are.
+  pb::Job again;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, files, &again).ok());
+  EXPECT_TRUE(again.from_cache());
 }
 
 TEST_F(EndToEnd, HealthCommand) {

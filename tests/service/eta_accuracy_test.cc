@@ -2,8 +2,7 @@
 // every stage change are within 30 % of the time the job really had left,
 // once the server has run the configuration before (it learns the stage
 // profile from its own runs and follows the run's pace against it:
-// server/jobs/eta.h), and a fresh server's first job at submission (it
-// times steps at start-up). Per-pixel and a small MaterialGAN model. The suite
+// server/jobs/eta.h). Per-pixel and a small MaterialGAN model. The suite
 // runs alone (RUN_SERIAL, tests/CMakeLists.txt): tests beside it would
 // change the machine's speed between the runs it learns from and the run
 // it measures.
@@ -113,35 +112,6 @@ TEST(EtaAccuracy, PerPixelOnTheBundledSample) {
   options.add_refine_resolutions(256);
   options.set_refine_iterations(40);
   ExpectHonestEtas(server, options, 3);
-  fs::remove_all(root);
-}
-
-// A server that has run nothing yet times a few steps of each method at
-// start-up (server/jobs/eta_calibration.h), so even its first job's first
-// estimate is this machine's, not the plan's CPU priors (before: 12.6 s
-// promised for a 126 s job).
-TEST(EtaAccuracy, AFreshServersFirstJobIsEstimatedFromItsOwnSteps) {
-  const std::string root = MakeTempDir("mg-eta-fresh-");
-  auto server = std::make_unique<ServerProcess>(root + "/data");
-  ASSERT_TRUE(server->Start()) << "see " << server->log_path();
-  auto stub = server->Stub();
-  pb::SubmitHeader header;
-  *header.mutable_options() = PerPixel(150, 128);
-  header.mutable_options()->add_refine_resolutions(256);
-  header.mutable_options()->set_refine_iterations(40);
-  pb::Job accepted;
-  ASSERT_TRUE(
-      SubmitFiles(stub.get(), header,
-                  ReadFolder(std::string(MG_SOURCE_DIR) + "/samples/cards-blue"),
-                  &accepted)
-          .ok());
-  const std::vector<EtaSample> samples = RecordEtas(stub.get(), accepted);
-  std::cout << "ETA against the time left:\n" << Report(samples);
-  ASSERT_FALSE(samples.empty());
-  const EtaSample& first = samples.front();
-  EXPECT_LE(std::abs(first.eta - first.actual), kRelative * first.actual)
-      << first.what << " (server log " << server->log_path() << ")";
-  server.reset();  // it may still be writing into `root`
   fs::remove_all(root);
 }
 

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "server/jobs/eta_calibration.h"
 #include "server/jobs/job_options.h"
 #include "tests/service/harness.h"
 
@@ -88,6 +89,23 @@ TEST(Eta, UnseenPerPixelJobsAreTimedByTheirPlansWork) {
   // Photos at the working size need no refinement.
   EXPECT_LT(eta.EstimateJobSeconds(PerPixelJob(100, {}), {kPhotos, 256}),
             eta.EstimateJobSeconds(PerPixelJob(100, {}), {kPhotos, 512}));
+}
+
+// A fresh server's estimates are this machine's: the start-up calibration
+// (server/jobs/eta_calibration.h) times per-pixel steps and the estimator
+// prices every plan unit at that step, not at the CPU prior.
+TEST(Eta, StartUpCalibrationPricesPlansAtThisMachinesStep) {
+  EtaEstimator eta;
+  const StatusOr<StepCalibration> timed = CalibrateStepTimes(nullptr, &eta);
+  ASSERT_TRUE(timed.ok()) << timed.status().ToString();
+  EXPECT_GT(timed->perpixel_step_s, 0);
+  EXPECT_LT(timed->materialgan_step_s, 0) << "no model, no latent steps";
+  ExpectProportionalToPlanWork(
+      eta,
+      {{"100 steps", PerPixelJob(100, {0}), 512},
+       {"300 steps", PerPixelJob(300, {0}), 512},
+       {"refined to 512", PerPixelJob(100, {512}), 512}},
+      timed->perpixel_step_s);
 }
 
 TEST(Eta, UnseenMaterialGanJobsCountTheStartsTheirPlanRuns) {
