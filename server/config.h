@@ -38,9 +38,9 @@ struct ServerConfig {
   int tenant_max_uploads = 16;
   int64_t max_staging_bytes = int64_t{4} << 30;
   double upload_idle_timeout_s = 60;
-  // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
   // A WatchJob stream quiet this long gets a heartbeat event (issue 26).
   double watch_heartbeat_s = 20;
+  // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
   // folder) or a postgresql:// URL shared by replicas on one data folder.
   std::string store = "sqlite";
   std::string replica;        // empty: host name + process id
