@@ -4,6 +4,10 @@ file(GLOB_RECURSE MG_ENGINE_SOURCES CONFIGURE_DEPENDS
 add_library(mg_engine STATIC ${MG_ENGINE_SOURCES})
 target_link_libraries(mg_engine PUBLIC ${TORCH_LIBRARIES} Threads::Threads)
 target_compile_options(mg_engine PUBLIC ${TORCH_CXX_FLAGS})
+# A CUDA LibTorch: GPU memory from its allocator (core/engine/device_memory.h).
+if(TARGET torch_cuda)
+  target_compile_definitions(mg_engine PUBLIC MG_WITH_CUDA)
+endif()
 # torch/torch.h costs ~20 s per translation unit; precompile it once.
 target_precompile_headers(mg_engine PRIVATE <torch/torch.h>)
 

@@ -7,7 +7,7 @@ namespace mg {
 namespace {
 torch::Tensor Rows(const torch::Tensor& t,
                    const std::vector<int64_t>& indices) {
-  auto idx = torch::tensor(indices, torch::kLong).to(t.device());
+  auto idx = torch::tensor(indices, t.options().dtype(torch::kLong));
   return t.index_select(0, idx);
 }
 }  // namespace

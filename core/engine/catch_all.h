@@ -38,6 +38,10 @@ inline Status StatusFromException(const std::string& where,
   } catch (const std::bad_alloc& e) {
     message = std::string("out of memory (") + e.what() + ")";
     allocation = true;
+  } catch (const c10::OutOfMemoryError& e) {
+    message = std::string("the device ran out of memory: ") +
+              e.what_without_backtrace();
+    allocation = true;
   } catch (const c10::Error& e) {
     message = e.what_without_backtrace();  // the backtrace is pages long
   } catch (const std::exception& e) {

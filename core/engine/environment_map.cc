@@ -63,7 +63,7 @@ torch::Tensor IrradianceMap(const torch::Tensor& radiance) {
   auto source = F::adaptive_avg_pool2d(
       radiance, F::AdaptiveAvgPool2dFuncOptions({hs, 2 * hs}));
   auto dirs_in = EquirectDirections(hs).view({3, -1});  // [3,T]
-  auto theta = (torch::arange(hs, torch::kFloat64) + 0.5) * (M_PI / hs);
+  auto theta = (torch::arange(hs, dirs_in.options()) + 0.5) * (M_PI / hs);
   auto texel_area = (theta.sin() * (M_PI / hs) * (M_PI / hs))
                         .view({hs, 1})
                         .expand({hs, 2 * hs})
@@ -78,10 +78,11 @@ torch::Tensor IrradianceMap(const torch::Tensor& radiance) {
 }  // namespace
 
 torch::Tensor EquirectDirections(int64_t height) {
-  auto f64 = torch::TensorOptions().dtype(torch::kFloat64);
-  auto theta =
-      ((torch::arange(height, f64) + 0.5) * (M_PI / height)).view({height, 1});
-  auto phi = ((torch::arange(2 * height, f64) + 0.5) * (M_PI / height))
+  // On the host in float64; renderers cast what they keep once.
+  const auto host_opts = torch::TensorOptions().dtype(torch::kFloat64);
+  auto theta = ((torch::arange(height, host_opts) + 0.5) * (M_PI / height))
+                   .view({height, 1});
+  auto phi = ((torch::arange(2 * height, host_opts) + 0.5) * (M_PI / height))
                  .view({1, 2 * height});
   auto s = theta.sin();
   return torch::stack(

@@ -172,6 +172,22 @@ torch::Tensor Model::MeanLatent() const {
   return latent_avg.defined() ? latent_avg : generator->MeanLatent();
 }
 
+torch::Device Model::device() const {
+  return generator ? generator->options().device() : torch::Device(torch::kCPU);
+}
+
+Model Model::On(torch::Device to) const {
+  if (device() == to) return *this;
+  torch::NoGradGuard no_grad;
+  Model m = *this;
+  if (generator) m.generator = generator->CopyTo(to);
+  if (vgg) m.vgg = vgg->CopyTo(to);
+  if (latent_avg.defined()) m.latent_avg = latent_avg.to(to);
+  if (latent_const_w.defined()) m.latent_const_w = latent_const_w.to(to);
+  for (auto& n : m.latent_const_noise) n = n.to(to);
+  return m;
+}
+
 StatusOr<Model> LoadModel(const std::string& path) {
   try {
     return LoadModelOrThrow(path);

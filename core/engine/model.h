@@ -35,6 +35,11 @@ struct Model {
   bool has_specular_start() const {
     return latent_const_w.defined() && !latent_const_noise.empty();
   }
+  // Where the generator's weights are.
+  torch::Device device() const;
+  // This model with every tensor on `device`: itself when already there,
+  // else a copy (the weights are read once per device, not per job).
+  Model On(torch::Device device) const;
 };
 
 // `path` is a model directory or a generator `.pth` file. Directory file

@@ -21,7 +21,7 @@ int64_t ClampToEdge(int64_t i, int64_t n) {
 
 // [dst, src] matrix of normalised Lanczos-4 weights along one axis, with
 // OpenCV's pixel-centre mapping x_src = (x + 0.5) * src / dst - 0.5.
-torch::Tensor Lanczos4Matrix(int64_t src, int64_t dst) {
+torch::Tensor Lanczos4Matrix(int64_t src, int64_t dst, torch::Device device) {
   std::vector<double> m(dst * src, 0.0);
   const double scale = double(src) / dst;
   for (int64_t x = 0; x < dst; ++x) {
@@ -42,14 +42,16 @@ torch::Tensor Lanczos4Matrix(int64_t src, int64_t dst) {
     for (int k = 0; k < kLanczosTaps; ++k)
       m[x * src + ClampToEdge(sx - 3 + k, src)] += w[k] / sum;
   }
-  return torch::from_blob(m.data(), {dst, src}, torch::kFloat64).clone();
+  return torch::from_blob(m.data(), {dst, src}, torch::kFloat64)
+      .clone()
+      .to(device);
 }
 
 torch::Tensor Lanczos4Uint8(const torch::Tensor& images, int64_t res) {
   const auto dtype = images.scalar_type();
   auto v = (images.to(torch::kFloat64) * 255).round().clamp(0, 255);
-  auto rows = Lanczos4Matrix(images.size(-2), res);
-  auto cols = Lanczos4Matrix(images.size(-1), res);
+  auto rows = Lanczos4Matrix(images.size(-2), res, images.device());
+  auto cols = Lanczos4Matrix(images.size(-1), res, images.device());
   auto out = torch::matmul(torch::matmul(rows, v), cols.t());
   return (out.round().clamp(0, 255) / 255).to(dtype);
 }

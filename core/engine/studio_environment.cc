@@ -69,9 +69,9 @@ torch::Tensor StudioEnvironment(int64_t height) {
   auto sky_weight = Smooth((z.asin() + 3 * kDeg) / (6 * kDeg));
   auto sky = 0.25 + 0.25 * z.clamp_min(0);
   auto sky_rgb =
-      torch::tensor({0.9, 0.95, 1.0}, torch::kFloat64).view({3, 1, 1});
+      torch::tensor({0.9, 0.95, 1.0}, dirs.options()).view({3, 1, 1});
   auto floor_rgb =
-      torch::tensor({0.08, 0.076, 0.072}, torch::kFloat64).view({3, 1, 1});
+      torch::tensor({0.08, 0.076, 0.072}, dirs.options()).view({3, 1, 1});
   auto radiance = sky_rgb * (sky * sky_weight) + floor_rgb * (1 - sky_weight);
   for (const SoftBox& box : kBoxes) {
     auto w = BoxWeight(dirs, box);

@@ -72,12 +72,14 @@ Vgg19Features::~Vgg19Features() = default;
 std::map<std::string, torch::Tensor> Vgg19Features::RandomStateDict(
     uint64_t seed, VggConvention convention) {
   torch::manual_seed(seed);
+  // On the host, as loaded state dicts are; CopyTo moves the weights.
+  const auto host_opts = torch::TensorOptions(torch::kFloat32);
   std::map<std::string, torch::Tensor> state;
   for (const auto& c : kConvs) {
     const std::string stem = KeyStem(c, convention);
-    state[stem + ".weight"] =
-        torch::randn({c.cout, c.cin, 3, 3}) * std::sqrt(2.0 / (9.0 * c.cin));
-    state[stem + ".bias"] = torch::zeros({c.cout});
+    state[stem + ".weight"] = torch::randn({c.cout, c.cin, 3, 3}, host_opts) *
+                              std::sqrt(2.0 / (9.0 * c.cin));
+    state[stem + ".bias"] = torch::zeros({c.cout}, host_opts);
   }
   return state;
 }
@@ -98,14 +100,16 @@ StatusOr<std::shared_ptr<Vgg19Features>> Vgg19Features::FromStateDict(
       impl->weights.push_back(w);
       impl->biases.push_back(b);
     }
+    // Beside the weights (where the state dict was loaded).
+    const auto opts = impl->weights[0].options();
     if (convention == VggConvention::kTorchvision) {
       // The public std has 0.255 for blue (a typo kept for parity).
-      impl->mean = torch::tensor({0.485f, 0.456f, 0.406f});
-      impl->scale = 1.0 / torch::tensor({0.229f, 0.224f, 0.255f});
+      impl->mean = torch::tensor({0.485f, 0.456f, 0.406f}, opts);
+      impl->scale = 1.0 / torch::tensor({0.229f, 0.224f, 0.255f}, opts);
     } else {
       // Caffe means / 255 in R, G, B order, no channel swap.
-      impl->mean = torch::tensor({0.48501961f, 0.45795686f, 0.40760392f});
-      impl->scale = torch::full({3}, 255.0f);
+      impl->mean = torch::tensor({0.48501961f, 0.45795686f, 0.40760392f}, opts);
+      impl->scale = torch::full({3}, 255.0f, opts);
     }
     impl->mean = impl->mean.view({1, 3, 1, 1});
     impl->scale = impl->scale.view({1, 3, 1, 1});
@@ -145,6 +149,14 @@ void Vgg19Features::To(torch::TensorOptions options) {
   for (auto& t : impl_->biases) t = t.to(options);
   impl_->mean = impl_->mean.to(options);
   impl_->scale = impl_->scale.to(options);
+}
+
+std::shared_ptr<Vgg19Features> Vgg19Features::CopyTo(
+    torch::Device device) const {
+  std::shared_ptr<Vgg19Features> copy(
+      new Vgg19Features(std::make_unique<Impl>(*impl_)));
+  copy->To(impl_->mean.options().device(device));
+  return copy;
 }
 
 }  // namespace mg

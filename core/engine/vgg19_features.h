@@ -37,6 +37,8 @@ class Vgg19Features {
 
   VggConvention convention() const;
   void To(torch::TensorOptions options);
+  // A copy with its weights on `device`; this one is left as it is.
+  std::shared_ptr<Vgg19Features> CopyTo(torch::Device device) const;
   ~Vgg19Features();
 
  private:

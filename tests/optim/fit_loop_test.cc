@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <thread>
 
+#include "core/engine/device.h"
+
 namespace mg {
 namespace {
 
@@ -131,6 +133,55 @@ TEST(FitLoop, SurvivesInjectedNanByRollingBackAndHalvingLr) {
   EXPECT_NEAR(move(trace.steps[k][0], restored), 0.05, 1e-5);
   EXPECT_NEAR(move(trace.steps[k + 1][0], trace.steps[k][0]), 0.05, 1e-5);
   EXPECT_TRUE(torch::isfinite(bowl.x).all().item<bool>());
+}
+
+// Reads every 4 steps: one device-to-host copy per read (and one for the
+// final evaluation) instead of one per step, and, with nothing non-finite
+// and no stop test, the very steps of the stepwise run.
+TEST(FitLoop, DeferredReadsCopyOncePerReadAndTakeTheSameSteps) {
+  std::vector<torch::Tensor> finals;
+  for (int read_every : {1, 4}) {
+    Bowl bowl;
+    auto problem = bowl.Problem();
+    Trace trace({bowl.x});
+    FitContext ctx;
+    ctx.progress = &trace;
+    auto s = Settings(12);
+    s.read_every = read_every;
+    const int64_t reads_before = HostReadCount();
+    auto out = RunFit(problem, s, ctx);
+    ASSERT_TRUE(out.ok()) << out.status().ToString();
+    EXPECT_EQ(HostReadCount() - reads_before, 12 / read_every + 1);
+    EXPECT_EQ(trace.steps.size(), 12u);  // every step still reported
+    EXPECT_EQ(out->iterations, 12);
+    finals.push_back(bowl.x.detach().clone());
+  }
+  EXPECT_TRUE(torch::equal(finals[0], finals[1]));
+}
+
+// Fresh Adam moves each coordinate by exactly lr towards the far target, so
+// the final value counts the steps kept: a NaN at the 6th step rolls back
+// to the state before the last step read finite, at half the rate.
+TEST(FitLoop, DeferredReadsRollANonFiniteStepBackToTheLastRead) {
+  for (int read_every : {1, 4}) {
+    Bowl bowl;
+    bowl.target = torch::full({1, 4}, 100.0f);
+    auto problem = bowl.Problem();
+    FitContext ctx;
+    ctx.inject_nan_at = {5};
+    auto s = Settings(12);
+    s.optimizer = OptimizerMode::kPublicFreshAdam;
+    s.read_every = read_every;
+    auto out = RunFit(problem, s, ctx);
+    ASSERT_TRUE(out.ok()) << out.status().ToString();
+    EXPECT_EQ(ctx.nonfinite_events, 1);
+    EXPECT_EQ(out->iterations, 12);
+    // Stepwise: back to 4 steps (0.4), then 7 of 0.05. Every 4: the read
+    // after step 4 holds the state before it (0.3), then 8 of 0.05.
+    const double expected = read_every == 1 ? 0.75 : 0.7;
+    EXPECT_NEAR(bowl.x.max().item<double>(), expected, 1e-5) << read_every;
+    EXPECT_NEAR(bowl.x.min().item<double>(), expected, 1e-5) << read_every;
+  }
 }
 
 TEST(FitLoop, NanOnTwoCallsInARowStillConverges) {

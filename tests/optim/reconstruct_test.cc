@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "core/engine/device.h"
 #include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/pixel_maps.h"
 #include "core/engine/svbrdf_maps.h"
@@ -46,6 +47,35 @@ double RenderError(const torch::Tensor& maps, const Capture& capture) {
 
 double PixelMapsConstRenderError(const Capture& c) {
   return RenderError(PixelMaps::ConstInit(c.resolution(), torch::kFloat32), c);
+}
+
+// device = cpu named explicitly is the default job. Read back every 10
+// steps (as on a GPU), the main fit copies to the host once per read plus
+// its final evaluation, and with a fixed step count takes the same steps.
+TEST(Reconstruct, ExplicitCpuAndDeferredReadsGiveTheSameMaps) {
+  Model model = TinyModel(3);
+  Capture capture = RenderedCapture(GroundTruthMaps(model, 11), 5);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.init = InitMode::kMean;
+  o.iterations = 40;
+  o.refine_resolutions = {0};
+  std::vector<torch::Tensor> maps;
+  std::vector<int64_t> reads;
+  for (int variant = 0; variant < 3; ++variant) {
+    if (variant == 1) o.device = torch::Device("cpu");
+    if (variant == 2) o.host_read_every = 10;
+    const int64_t before = HostReadCount();
+    auto result = Reconstruct(capture, &model, o, nullptr, nullptr);
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    reads.push_back(HostReadCount() - before);
+    maps.push_back(result->maps);
+    EXPECT_TRUE(result->maps.device().is_cpu());
+  }
+  EXPECT_TRUE(torch::equal(maps[0], maps[1]));
+  EXPECT_TRUE(torch::equal(maps[0], maps[2]));
+  EXPECT_EQ(reads[0], 40 + 1);
+  EXPECT_EQ(reads[2], 40 / 10 + 1);
 }
 
 TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {

@@ -57,7 +57,9 @@ std::vector<torch::Tensor> AdamGroup::State() const {
     s.push_back(m_[i].clone());
     s.push_back(v_[i].clone());
   }
-  s.push_back(torch::tensor(static_cast<double>(t_), torch::kFloat64));
+  // The step count stays on the host: restoring it never waits on a GPU.
+  s.push_back(torch::tensor(static_cast<double>(t_),
+                            torch::TensorOptions(torch::kFloat64)));
   return s;
 }
 

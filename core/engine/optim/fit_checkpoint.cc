@@ -24,11 +24,13 @@ void RestoreVariables(FitProblem& p, const std::vector<torch::Tensor>& s) {
 Status SaveFitCheckpoint(const std::string& path, int iteration,
                          const FitProblem& p,
                          const std::vector<AdamGroup>& adams) {
-  std::vector<torch::Tensor> all = {torch::tensor(
-      {static_cast<double>(iteration), adams[0].lr()}, torch::kFloat64)};
-  for (auto& t : SnapshotVariables(p)) all.push_back(t);
+  std::vector<torch::Tensor> all = {
+      torch::tensor({static_cast<double>(iteration), adams[0].lr()},
+                    torch::TensorOptions(torch::kFloat64))};
+  // On the host: a job resumes on whichever device runs it next.
+  for (auto& t : SnapshotVariables(p)) all.push_back(t.cpu());
   for (const auto& a : adams)
-    for (auto& t : a.State()) all.push_back(t);
+    for (auto& t : a.State()) all.push_back(t.cpu());
   const std::string tmp = path + ".tmp";
   try {
     torch::save(all, tmp);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/engine/device.h"
 #include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/fit_record.h"
 #include "core/engine/optim/fit_stop.h"
@@ -38,12 +39,21 @@ bool Active(const VariableGroup& g, Phase phase) {
   return std::find(g.phases.begin(), g.phases.end(), phase) != g.phases.end();
 }
 
-bool AllFinite(const torch::Tensor& t) {
-  return t.defined() ? torch::isfinite(t).all().item<bool>() : true;
+// 1 when the loss and the gradients of the groups `phase` steps are
+// finite, else 0: a device flag [1], read back with the step's losses.
+torch::Tensor FiniteFlag(const torch::Tensor& loss, const FitProblem& p,
+                         Phase phase) {
+  auto ok = torch::isfinite(loss).all();
+  for (const auto& g : p.groups)
+    if (Active(g, phase))
+      for (const auto& t : g.tensors)
+        if (t.grad().defined())
+          ok = ok.logical_and(torch::isfinite(t.grad()).all());
+  return ok.to(torch::kFloat64).view({1});
 }
 
 // The state a non-finite step rolls back to: the variables and Adam
-// moments before the last good step.
+// moments before the last step whose loss and gradients were read finite.
 struct GoodState {
   std::vector<torch::Tensor> variables;
   std::vector<std::vector<torch::Tensor>> adams;
@@ -55,37 +65,220 @@ struct GoodState {
   }
 };
 
-// Evaluates, back-propagates and, when loss and active gradients are
-// finite, steps the active groups (the state before the step kept in
-// `good`). Returns false, stepping nothing, on a non-finite loss/gradient.
-bool GuardedStep(FitProblem& problem, Phase phase, int i, const FitSettings& s,
-                 std::vector<AdamGroup>& adams, GoodState& good,
-                 FitContext& ctx, LossTerms& terms) {
-  for (auto& g : problem.groups)
+// A step taken whose losses and finiteness are still on the device.
+struct PendingStep {
+  Phase phase = Phase::kJoint;
+  int index = 0;  // 0-based iteration
+  LossTerms terms;
+  torch::Tensor finite;  // FiniteFlag
+  double seconds = 0;
+};
+
+// One RunFit: steps are taken at once and read back every
+// settings.read_every steps (fit_loop.h), with the non-finite rollback,
+// records, checkpoints and the stop test applied at each read.
+class FitRun {
+ public:
+  FitRun(FitProblem& problem, const FitSettings& settings, FitContext& ctx)
+      : p_(problem),
+        s_(settings),
+        ctx_(ctx),
+        stall_(settings.window, settings.rel_tolerance) {
+    for (const auto& g : p_.groups)
+      adams_.emplace_back(g.tensors, s_.lr, s_.optimizer, s_.adam_beta1);
+    start_names_ = SplitStarts(s_.start, p_.groups[0].tensors[0].size(0));
+  }
+
+  StatusOr<FitOutcome> Run();
+
+ private:
+  enum class Verdict { kGo, kRetry, kStop };
+
+  bool PastDeadline() const {
+    return s_.deadline_s > 0 && ctx_.Elapsed() > s_.deadline_s;
+  }
+  PendingStep Step(Phase phase, int i);
+  bool ReadDue(int i) const;
+  StatusOr<Verdict> Read();
+  Status RollBack(const PendingStep& bad);
+  Status Record();
+
+  FitProblem& p_;
+  const FitSettings& s_;
+  FitContext& ctx_;
+  std::vector<AdamGroup> adams_;
+  std::vector<std::string> start_names_;
+  GoodState good_;    // the last state read finite
+  GoodState before_;  // the state before the latest step's update
+  PhaseStallTest stall_;
+  std::vector<PendingStep> pending_;
+  std::vector<double> host_;  // pending_'s values as read, per step
+  Clock::time_point saved_ = Clock::now();
+  int retries_ = 0;
+  bool stalled_ = false;
+};
+
+// Evaluates, back-propagates and steps the active groups, keeping the
+// state before the update in before_; whether it was finite is read later.
+PendingStep FitRun::Step(Phase phase, int i) {
+  const auto t0 = Clock::now();
+  for (auto& g : p_.groups)
     for (auto& t : g.tensors)
       if (t.grad().defined()) t.mutable_grad().zero_();
-  terms = problem.evaluate(phase);
+  PendingStep st;
+  st.phase = phase;
+  st.index = i;
+  LossTerms terms = p_.evaluate(phase);
   torch::Tensor loss = terms.total.sum();
-  auto poison = std::find(ctx.inject_nan_at.begin(), ctx.inject_nan_at.end(),
-                          ctx.done_steps);
-  if (poison != ctx.inject_nan_at.end()) {
+  const int number = ctx_.done_steps + static_cast<int>(pending_.size());
+  auto poison =
+      std::find(ctx_.inject_nan_at.begin(), ctx_.inject_nan_at.end(), number);
+  if (poison != ctx_.inject_nan_at.end()) {
     loss = loss * std::numeric_limits<double>::quiet_NaN();
-    ctx.inject_nan_at.erase(poison);
+    ctx_.inject_nan_at.erase(poison);
   }
-  if (!AllFinite(loss)) return false;
   loss.backward();
-  for (const auto& g : problem.groups)
-    if (Active(g, phase))
-      for (const auto& t : g.tensors)
-        if (!AllFinite(t.grad())) return false;
-  good.Save(problem, adams);
-  const double factor = LrFactor(s, i);
-  for (size_t k = 0; k < adams.size(); ++k) {
-    if (!Active(problem.groups[k], phase)) continue;
-    const bool noise = problem.groups[k].name == kNoiseGroup;
-    adams[k].Step(s.grad_clip, noise ? factor * s.noise_lr_scale : factor);
+  st.terms = {terms.mse.detach(), terms.vgg.detach(), terms.total.detach()};
+  st.finite = FiniteFlag(loss, p_, phase);
+  before_.Save(p_, adams_);
+  const double factor = LrFactor(s_, i);
+  for (size_t k = 0; k < adams_.size(); ++k) {
+    if (!Active(p_.groups[k], phase)) continue;
+    const bool noise = p_.groups[k].name == kNoiseGroup;
+    adams_[k].Step(s_.grad_clip, noise ? factor * s_.noise_lr_scale : factor);
   }
-  return true;
+  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return st;
+}
+
+bool FitRun::ReadDue(int i) const {
+  if (static_cast<int>(pending_.size()) >= std::max(1, s_.read_every) ||
+      i + 1 >= s_.iterations || PastDeadline())
+    return true;
+  // A snapshot shows the variables of the step it is taken at.
+  const int next = ctx_.done_steps + static_cast<int>(pending_.size());
+  return ctx_.snapshot && ctx_.snapshot_every > 0 &&
+         next % ctx_.snapshot_every == 0;
+}
+
+// Reads the pending steps' flags and losses in one device-to-host copy:
+// [finite, mse x B, vgg x B, total x B] per step.
+StatusOr<FitRun::Verdict> FitRun::Read() {
+  std::vector<torch::Tensor> parts;
+  for (const auto& st : pending_) {
+    parts.push_back(st.finite);
+    for (const auto* t : {&st.terms.mse, &st.terms.vgg, &st.terms.total})
+      parts.push_back(t->to(torch::kFloat64).reshape({-1}));
+  }
+  const torch::Tensor host = ReadToHost(torch::cat(parts));
+  host_.assign(host.data_ptr<double>(), host.data_ptr<double>() + host.numel());
+  const size_t stride = host_.size() / pending_.size();
+  for (size_t j = 0; j < pending_.size(); ++j) {
+    if (host_[j * stride] == 0) {
+      MG_RETURN_IF_ERROR(RollBack(pending_[j]));
+      return Verdict::kRetry;
+    }
+  }
+  retries_ = 0;
+  std::swap(good_, before_);
+  MG_RETURN_IF_ERROR(Record());
+  return stalled_ ? Verdict::kStop : Verdict::kGo;
+}
+
+// Back to the last state read finite with halved step sizes; the steps
+// since are taken again.
+Status FitRun::RollBack(const PendingStep& bad) {
+  ++ctx_.nonfinite_events;
+  // Restored first: a failed fit leaves the last good variables too.
+  RestoreVariables(p_, good_.variables);
+  for (size_t k = 0; k < adams_.size(); ++k) {
+    adams_[k].SetState(good_.adams[k]);
+    adams_[k].set_lr(adams_[k].lr() * 0.5);
+  }
+  if (++retries_ > s_.max_nonfinite_retries) {
+    return AbortedError("non-finite loss or gradient in " + s_.stage +
+                        " (start " + s_.start + ") at iteration " +
+                        std::to_string(bad.index) + " persisted after " +
+                        std::to_string(s_.max_nonfinite_retries) +
+                        " retries with halved step sizes");
+  }
+  ReportWarning(s_, bad.index + 1,
+                "non-finite step: restored last good state, lr halved", ctx_);
+  return OkStatus();
+}
+
+// History, progress, checkpoint and stop test of the steps just read.
+Status FitRun::Record() {
+  const size_t batch = start_names_.size();
+  const size_t stride = 1 + 3 * batch;
+  bool checkpoint_due = false;
+  for (size_t j = 0; j < pending_.size(); ++j) {
+    const PendingStep& st = pending_[j];
+    const double* v = host_.data() + j * stride + 1;
+    StepRecord step;
+    step.phase = st.phase;
+    step.iteration = st.index + 1;
+    step.mse.assign(v, v + batch);
+    step.vgg.assign(v + batch, v + 2 * batch);
+    step.total.assign(v + 2 * batch, v + 3 * batch);
+    step.seconds = st.seconds;
+    const double total = RecordStep(p_, s_, start_names_, step, ctx_);
+    checkpoint_due =
+        checkpoint_due ||
+        (s_.checkpoint_every > 0 && step.iteration % s_.checkpoint_every == 0);
+    if (s_.adaptive) {
+      stall_.Add(st.phase, total);
+      stalled_ = stalled_ ||
+                 (step.iteration >= s_.min_iterations && stall_.AllStalled());
+    }
+  }
+  const int done = pending_.back().index + 1;
+  pending_.clear();
+  const double since =
+      std::chrono::duration<double>(Clock::now() - saved_).count();
+  if (s_.checkpoint_path.empty() || s_.checkpoint_every <= 0 ||
+      !(checkpoint_due || since >= kMaxSecondsBetweenCheckpoints))
+    return OkStatus();
+  MG_RETURN_IF_ERROR(SaveFitCheckpoint(s_.checkpoint_path, done, p_, adams_));
+  saved_ = Clock::now();
+  return OkStatus();
+}
+
+StatusOr<FitOutcome> FitRun::Run() {
+  int i = LoadFitCheckpoint(s_.checkpoint_path, p_, adams_);
+  saved_ = Clock::now();
+  good_.Save(p_, adams_);
+  Phase phase = p_.single_phase;
+  for (; i < s_.iterations; ++i) {
+    if (ctx_.cancel && ctx_.cancel->cancelled())
+      return CancelledError("cancelled at " + s_.stage + " iteration " +
+                            std::to_string(i));
+    if (pending_.empty() && PastDeadline()) break;
+    phase = p_.alternates
+                ? PhaseAt(s_.schedule, s_.phase_steps, i, s_.iterations)
+                : p_.single_phase;
+    pending_.push_back(Step(phase, i));
+    if (!ReadDue(i)) continue;
+    const int first = pending_.front().index;
+    MG_ASSIGN_OR_RETURN(const Verdict verdict, Read());
+    if (verdict == Verdict::kRetry) {
+      pending_.clear();
+      i = first - 1;  // taken again from the restored state
+    } else if (verdict == Verdict::kStop) {
+      ++i;
+      break;
+    }
+  }
+  FitOutcome out = EvaluateNow(p_, phase);
+  bool final_ok = true;
+  for (double t : out.total) final_ok = final_ok && std::isfinite(t);
+  if (!final_ok) {  // the last step went bad: keep the last good variables
+    ++ctx_.nonfinite_events;
+    RestoreVariables(p_, good_.variables);
+    out = EvaluateNow(p_, phase);
+  }
+  out.iterations = i;
+  return out;
 }
 
 }  // namespace
@@ -134,100 +327,22 @@ double FitContext::Elapsed() const {
 FitOutcome EvaluateNow(FitProblem& problem, Phase phase) {
   torch::NoGradGuard no_grad;
   LossTerms terms = problem.evaluate(phase);
-  auto vec = [](const torch::Tensor& t) {
-    auto c = t.detach().to(torch::kFloat64).cpu().contiguous();
-    return std::vector<double>(c.data_ptr<double>(),
-                               c.data_ptr<double>() + c.numel());
-  };
+  const int64_t batch = terms.total.numel();
+  const torch::Tensor host =
+      ReadToHost(torch::cat({terms.mse.to(torch::kFloat64).reshape({-1}),
+                             terms.vgg.to(torch::kFloat64).reshape({-1}),
+                             terms.total.to(torch::kFloat64).reshape({-1})}));
+  const double* v = host.data_ptr<double>();
   FitOutcome out;
-  out.mse = vec(terms.mse);
-  out.vgg = vec(terms.vgg);
-  out.total = vec(terms.total);
+  out.mse.assign(v, v + batch);
+  out.vgg.assign(v + batch, v + 2 * batch);
+  out.total.assign(v + 2 * batch, v + 3 * batch);
   return out;
 }
 
 StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,
                             FitContext& ctx) {
-  std::vector<AdamGroup> adams;
-  for (const auto& g : problem.groups)
-    adams.emplace_back(g.tensors, settings.lr, settings.optimizer,
-                       settings.adam_beta1);
-  const int64_t batch = problem.groups[0].tensors[0].size(0);
-  const auto start_names = SplitStarts(settings.start, batch);
-
-  int i = LoadFitCheckpoint(settings.checkpoint_path, problem, adams);
-  Clock::time_point saved = Clock::now();
-  GoodState good;
-  good.Save(problem, adams);
-  PhaseStallTest stall(settings.window, settings.rel_tolerance);
-  int retries = 0;
-  Phase phase = problem.single_phase;
-
-  for (; i < settings.iterations; ++i) {
-    if (ctx.cancel && ctx.cancel->cancelled())
-      return CancelledError("cancelled at " + settings.stage + " iteration " +
-                            std::to_string(i));
-    if (settings.deadline_s > 0 && ctx.Elapsed() > settings.deadline_s) break;
-    phase = problem.alternates
-                ? PhaseAt(settings.schedule, settings.phase_steps, i,
-                          settings.iterations)
-                : problem.single_phase;
-    const auto t0 = Clock::now();
-    LossTerms terms;
-    if (!GuardedStep(problem, phase, i, settings, adams, good, ctx, terms)) {
-      // Roll back to the state before the step that led here, halve lr.
-      ++ctx.nonfinite_events;
-      if (++retries > settings.max_nonfinite_retries) {
-        return AbortedError("non-finite loss or gradient in " + settings.stage +
-                            " (start " + settings.start + ") at iteration " +
-                            std::to_string(i) + " persisted after " +
-                            std::to_string(settings.max_nonfinite_retries) +
-                            " retries with halved step sizes");
-      }
-      RestoreVariables(problem, good.variables);
-      for (size_t k = 0; k < adams.size(); ++k) {
-        adams[k].SetState(good.adams[k]);
-        adams[k].set_lr(adams[k].lr() * 0.5);
-      }
-      ReportWarning(settings, i + 1,
-                    "non-finite step: restored last good state, lr halved",
-                    ctx);
-      --i;
-      continue;
-    }
-    retries = 0;
-    StepRecord step;
-    step.phase = phase;
-    step.iteration = i + 1;
-    step.terms = terms;
-    step.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const double total = RecordStep(problem, settings, start_names, step, ctx);
-    if (!settings.checkpoint_path.empty() && settings.checkpoint_every > 0 &&
-        ((i + 1) % settings.checkpoint_every == 0 ||
-         std::chrono::duration<double>(Clock::now() - saved).count() >=
-             kMaxSecondsBetweenCheckpoints)) {
-      MG_RETURN_IF_ERROR(
-          SaveFitCheckpoint(settings.checkpoint_path, i + 1, problem, adams));
-      saved = Clock::now();
-    }
-    if (settings.adaptive) {
-      stall.Add(phase, total);
-      if (i + 1 >= settings.min_iterations && stall.AllStalled()) {
-        ++i;
-        break;
-      }
-    }
-  }
-  FitOutcome out = EvaluateNow(problem, phase);
-  bool final_ok = true;
-  for (double t : out.total) final_ok = final_ok && std::isfinite(t);
-  if (!final_ok) {  // the last step went bad: keep the last good variables
-    ++ctx.nonfinite_events;
-    RestoreVariables(problem, good.variables);
-    out = EvaluateNow(problem, phase);
-  }
-  out.iterations = i;
-  return out;
+  return FitRun(problem, settings, ctx).Run();
 }
 
 }  // namespace mg

@@ -73,6 +73,11 @@ struct FitSettings {
   int max_nonfinite_retries = 8;
   std::string checkpoint_path;  // empty = none
   int checkpoint_every = 50;
+  // Steps whose losses and finiteness are read back to the host at once. 1
+  // reads each step before the next (the CPU's default: nothing to wait
+  // for); more keeps a GPU queued, at the price of stopping up to this many
+  // steps late and of rolling a non-finite step back to the last read.
+  int read_every = 1;
 };
 
 // The factor on the rate at iteration `i` (0-based) of the settings' planned

@@ -14,12 +14,9 @@ double RecordStep(FitProblem& problem, const FitSettings& settings,
           ? double(settings.resolution) / ctx.working_resolution
           : 1.0;
   ctx.work.Record(problem.work, batch * scale * scale, step.seconds);
-  auto mse = step.terms.mse.detach().to(torch::kFloat64).cpu().contiguous();
-  auto vgg = step.terms.vgg.detach().to(torch::kFloat64).cpu().contiguous();
-  auto tot = step.terms.total.detach().to(torch::kFloat64).cpu().contiguous();
-  const double* m = mse.data_ptr<double>();
-  const double* v = vgg.data_ptr<double>();
-  const double* t = tot.data_ptr<double>();
+  const std::vector<double>& m = step.mse;
+  const std::vector<double>& v = step.vgg;
+  const std::vector<double>& t = step.total;
   int64_t best = 0;
   double sum = 0;
   for (int64_t b = 0; b < batch; ++b) {
@@ -54,8 +51,8 @@ double RecordStep(FitProblem& problem, const FitSettings& settings,
   if (ctx.snapshot && ctx.snapshot_every > 0 && problem.maps &&
       ctx.done_steps % ctx.snapshot_every == 0) {
     torch::NoGradGuard no_grad;
-    ctx.snapshot(problem.maps().narrow(0, best, 1), ctx.done_steps,
-                 settings.stage);
+    ctx.snapshot(problem.maps().narrow(0, best, 1).to(torch::kCPU),
+                 ctx.done_steps, settings.stage);
   }
   return sum;
 }

@@ -12,8 +12,8 @@ namespace mg {
 
 struct StepRecord {
   Phase phase = Phase::kJoint;
-  int iteration = 0;  // 1-based within the stage
-  LossTerms terms;    // per start [B]
+  int iteration = 0;                    // 1-based within the stage
+  std::vector<double> mse, vgg, total;  // per start, read from the device
   double seconds = 0;
 };
 

@@ -47,8 +47,12 @@ LossTerms ImageLoss::operator()(const torch::Tensor& renders_linear,
   int64_t views = targets_.size(0);
   torch::Tensor picked;  // [k] view indices, undefined = all
   if (options_.vgg_views > 0 && options_.vgg_views < views) {
-    picked =
-        torch::randperm(views, torch::kLong).narrow(0, 0, options_.vgg_views);
+    // Drawn on the host: the same views on every device. A GPU gets them
+    // by an asynchronous copy from pinned memory, which waits for nothing.
+    picked = torch::randperm(views, torch::TensorOptions(torch::kLong))
+                 .narrow(0, 0, options_.vgg_views);
+    if (renders.is_cuda())
+      picked = picked.pin_memory().to(renders.device(), /*non_blocking=*/true);
     renders = renders.index_select(1, picked);
     views = options_.vgg_views;
   }

@@ -2,12 +2,14 @@
 
 #include <torch/torch.h>
 
+#include "core/engine/device.h"
+
 namespace mg {
 
 namespace {
 using torch::indexing::Slice;
-constexpr double kMaxTilt = 0.85;    // |normal.xy| bound, about 58 degrees
-constexpr double kRange = 0.999;     // keeps atanh finite at the ends
+constexpr double kMaxTilt = 0.85;  // |normal.xy| bound, about 58 degrees
+constexpr double kRange = 0.999;   // keeps atanh finite at the ends
 constexpr double kRadiusEps = 1e-12;
 constexpr double kRoughnessRange = 0.8;  // linear roughness in [0.006, 0.87]
 
@@ -37,9 +39,8 @@ PixelMaps::PixelMaps(const torch::Tensor& encoded, PixelParam param)
     auto r = xy.norm(2, 1, true).clamp_max(kMaxTilt * kRange);
     auto scale = torch::atanh(r / kMaxTilt) / (r + kRadiusEps);
     auto u_xy = torch::where(r > 1e-6, xy * scale, xy / kMaxTilt);
-    variable_ = torch::cat({Channels(u_rest, 0, 3), u_xy,
-                            Channels(u_rest, 3, 7)},
-                           1);
+    variable_ =
+        torch::cat({Channels(u_rest, 0, 3), u_xy, Channels(u_rest, 3, 7)}, 1);
   }
   variable_.set_requires_grad(true);
 }
@@ -50,13 +51,14 @@ torch::Tensor PixelMaps::Encoded() const {
   auto uxy = Channels(u, 3, 5);
   auto s = (uxy.pow(2).sum(1, true) + kRadiusEps).sqrt();
   auto xy = uxy * (kMaxTilt * torch::tanh(s) / s);
-  auto rest = torch::tanh(torch::cat({Channels(u, 0, 3), Channels(u, 5, 9)}, 1)) *
-              TanhScale(u.options());
+  auto rest =
+      torch::tanh(torch::cat({Channels(u, 0, 3), Channels(u, 5, 9)}, 1)) *
+      TanhScale(u.options());
   return torch::cat({Channels(rest, 0, 3), xy, Channels(rest, 3, 7)}, 1);
 }
 
 torch::Tensor PixelMaps::RandomInit(int64_t res, torch::TensorOptions opts) {
-  auto n = [&](int64_t c) { return torch::randn({1, c, res, res}, opts); };
+  auto n = [&](int64_t c) { return HostRandn({1, c, res, res}, opts); };
   auto to_enc = [](const torch::Tensor& v) { return v.clamp(0, 1) * 2 - 1; };
   auto dif = to_enc(n(3) / 8 + 0.5);
   auto nxy = (n(2) / 4).clamp(-1, 1);

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/engine/catch_all.h"
+#include "core/engine/device.h"
 #include "core/engine/flash_renderer.h"
 #include "core/engine/json_writer.h"
 #include "core/engine/optim/fit_checkpoint.h"
@@ -19,6 +20,10 @@ namespace mg {
 
 namespace {
 
+// Steps between reads of the losses on a GPU (FitSettings::read_every):
+// events and the stop test lag by at most this many steps, about a second.
+constexpr int kDeviceReadEvery = 10;
+
 // The runner's state: the plan, where the job's maps and starts are, and
 // the light the chosen start carries.
 struct Job {
@@ -30,6 +35,7 @@ struct Job {
   Lighting lighting;               // the fit's, with the carried light power
   std::vector<LatentStart> carry;  // a trial's winner, for "winner"
   torch::Tensor maps;              // [1,9,R,R] the latest stage's
+  torch::TensorOptions opts;       // float32 on the job's device
 };
 
 FitSettings SettingsFor(const Job& job, const PlanStage& st) {
@@ -62,6 +68,9 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
     s.checkpoint_path = RefineCheckpointPath(o.checkpoint_path, st.resolution);
   }
   s.checkpoint_every = o.checkpoint_every;
+  s.read_every = o.host_read_every > 0 ? o.host_read_every
+                 : o.device.is_cpu()   ? 1
+                                       : kDeviceReadEvery;
   return s;
 }
 
@@ -167,7 +176,7 @@ void KeepMainOutcome(Job& job, const FitOutcome& out, size_t best) {
 Status RunPixelMain(Job& job, const PlanStage& st,
                     const torch::Tensor& targets) {
   const int64_t res = st.resolution;
-  auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+  const auto& opts = job.opts;
   job.result.start = st.starts[0];
   auto init = st.starts[0] == "random" ? PixelMaps::RandomInit(res, opts)
               : st.pixel_param == PixelParam::kDirect
@@ -357,6 +366,12 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
                                 " must leave at least "
                                 "one of the " +
                                 std::to_string(n) + " photos to fit");
+  if (options.device.is_cuda()) PinDeviceNumerics();
+  Model on_device;
+  if (model && model->device() != options.device) {
+    on_device = model->On(options.device);
+    model = &on_device;
+  }
   MG_ASSIGN_OR_RETURN(const ReconstructionPlan plan,
                       BuildPlan(options, FactsFor(capture, model, options)));
   torch::manual_seed(options.seed);
@@ -364,8 +379,11 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
   std::vector<int64_t> fit_idx, held_idx;
   for (int64_t i = 0; i < n; ++i)
     (i < n - options.holdout ? fit_idx : held_idx).push_back(i);
-  const Capture fit = capture.Select(fit_idx);
-  Job job{fit, options, plan, {}, {}, fit.lighting, {}, {}};
+  Capture fit = capture.Select(fit_idx);
+  fit.images = fit.images.to(options.device);  // the photos' one copy there
+  const auto opts =
+      torch::TensorOptions().dtype(torch::kFloat32).device(options.device);
+  Job job{fit, options, plan, {}, {}, fit.lighting, {}, {}, opts};
   job.ctx.progress = progress;
   job.ctx.cancel = cancel;
   job.ctx.history = &job.result.history;
@@ -401,7 +419,7 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
     lo.black_leak = main.loss.black_leak;
     lo.vgg_views = main.loss.vgg_views;
     scene.reset(new LatentScene{
-        FlashRenderer(job.lighting, res, torch::kFloat32),
+        FlashRenderer(job.lighting, res, opts),
         ImageLoss(targets, main.loss.vgg ? model->vgg : nullptr, lo)});
   }
   for (size_t i = 0; i < plan.stages.size(); ++i) {
@@ -422,24 +440,26 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
     else
       job.result.stages.push_back({r, job.maps});
   }
-  job.result.maps = job.maps;
   job.result.plan = plan;
   job.result.light_power = job.lighting.light_power.to(torch::kFloat32);
 
   torch::NoGradGuard no_grad;
   const int final_res = static_cast<int>(job.maps.size(-1));
-  FlashRenderer fit_renderer(job.lighting, final_res, torch::kFloat32);
-  job.result.renders = fit_renderer.Render(job.maps)[0];
+  FlashRenderer fit_renderer(job.lighting, final_res, opts);
+  // The results' one copy back to the host.
+  job.result.renders = fit_renderer.Render(job.maps)[0].cpu();
   double heldout = -1;
   if (!held_idx.empty()) {
     Capture held = capture.Select(held_idx);
     held.lighting.light_power = job.lighting.light_power;
-    FlashRenderer held_renderer(held.lighting, final_res, torch::kFloat32);
+    FlashRenderer held_renderer(held.lighting, final_res, opts);
     // Scored against area-resampled photos in every mode, so scores of
     // different plans compare.
     heldout = Rmse(held_renderer.Render(job.maps)[0],
-                   ResampleImages(held.images.to(torch::kFloat32), final_res));
+                   ResampleImages(held.images.to(opts), final_res));
   }
+  job.result.maps = job.maps.cpu();
+  for (auto& stage : job.result.stages) stage.maps = stage.maps.cpu();
   job.result.heldout_rmse = heldout;
   job.result.nonfinite_events = job.ctx.nonfinite_events;
   job.result.seconds = job.ctx.Elapsed();
@@ -475,7 +495,7 @@ PlanFacts FactsFor(const Capture& capture, const Model* model,
     std::vector<int64_t> idx;
     for (int i = 0; i < f.photos; ++i) idx.push_back(i);
     auto photos = capture.images.index_select(
-        0, torch::tensor(idx, torch::kLong).to(capture.images.device()));
+        0, torch::tensor(idx, capture.images.options().dtype(torch::kLong)));
     f.highlights = ShowsHighlights(
         ResampleImages(photos.to(torch::kFloat32), working,
                        options.public_mode ? ResampleFilter::kLanczos4Uint8
@@ -521,7 +541,9 @@ std::string ReconstructOptions::ToJson() const {
       .Add("grad_clip", grad_clip)
       .Add("holdout", holdout)
       .Add("seed", static_cast<int64_t>(seed))
-      .Add("public_mode", public_mode);
+      .Add("public_mode", public_mode)
+      .Add("device", device.str())
+      .Add("host_read_every", host_read_every);
   return j.str();
 }
 

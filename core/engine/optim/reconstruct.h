@@ -21,6 +21,14 @@
 namespace mg {
 
 struct ReconstructOptions {
+  // Where the job computes: the model (copied there when it is elsewhere),
+  // targets, renderers, variables and Adam state; results come back to
+  // the CPU.
+  torch::Device device = torch::kCPU;
+  // Steps between reads of the losses back to the host
+  // (FitSettings::read_every); 0: every step on the CPU, every
+  // kDeviceReadEvery (reconstruct.cc) on a GPU.
+  int host_read_every = 0;
   Method method = Method::kMaterialGan;
   InitMode init = InitMode::kAdaptive;
   OptimizerMode optimizer = kAdaptiveDefaults.optimizer;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "core/engine/device.h"
 #include "core/engine/svbrdf_maps.h"
 
 namespace mg {
@@ -34,13 +35,12 @@ LatentStart Embed(const Model& model) {
   std::vector<torch::Tensor> params = noise;
   params.push_back(w);
   const auto& arch = g.architecture();
-  auto target = GlossyTarget(arch.resolution, arch.image_channels,
-                             w.options());
+  auto target = GlossyTarget(arch.resolution, arch.image_channels, w.options());
   torch::optim::Adam adam(params, torch::optim::AdamOptions(0.02));
   for (int i = 0; i < kEmbedIterations; ++i) {
     adam.zero_grad();
-    auto maps = ClampEncodedMaps(g.Synthesis(w, noise),
-                                 RoughnessClamp::kLatent);
+    auto maps =
+        ClampEncodedMaps(g.Synthesis(w, noise), RoughnessClamp::kLatent);
     auto loss = (maps - target).pow(2).mean();
     loss.backward();
     adam.step();
@@ -66,9 +66,10 @@ LatentStart RandomStart(const Model& model) {
   const auto& g = *model.generator;
   LatentStart s;
   s.name = "random";
-  auto z = torch::randn({1, g.architecture().z_dim}, g.options());
+  auto z = HostRandn({1, g.architecture().z_dim}, g.options());
   s.wplus = g.BroadcastAndTruncate(g.Mapping(z));
-  for (auto& n : g.ZeroNoise(1)) s.noise.push_back(torch::randn_like(n));
+  for (auto& n : g.ZeroNoise(1))
+    s.noise.push_back(HostRandn(n.sizes(), n.options()));
   return s;
 }
 
@@ -79,25 +80,29 @@ StatusOr<LatentStart> SpecularStart(const Model& model,
     s.name = "specular";
     s.wplus = model.latent_const_w.detach().clone();
     for (const auto& n : model.latent_const_noise)
-      s.noise.push_back(n.detach().clone().view({1, 1, n.size(-2), n.size(-1)}));
+      s.noise.push_back(
+          n.detach().clone().view({1, 1, n.size(-2), n.size(-1)}));
     return s;
   }
   namespace fs = std::filesystem;
   const std::string key =
       model.generator_sha256.empty() ? "unkeyed" : model.generator_sha256;
   const fs::path path =
-      cache_dir.empty() ? fs::path()
-                        : fs::path(cache_dir) / ("specular_start_" + key + ".pt");
+      cache_dir.empty()
+          ? fs::path()
+          : fs::path(cache_dir) / ("specular_start_" + key + ".pt");
   if (!path.empty() && fs::exists(path)) {
     std::vector<torch::Tensor> saved;
     try {
       torch::load(saved, path.string());
       const size_t layers = model.generator->ZeroNoise(1).size();
       if (saved.size() == layers + 1) {
+        const auto device = model.generator->options().device();
         LatentStart s;
         s.name = "specular";
-        s.wplus = saved[0];
-        s.noise.assign(saved.begin() + 1, saved.end());
+        s.wplus = saved[0].to(device);
+        for (size_t i = 1; i < saved.size(); ++i)
+          s.noise.push_back(saved[i].to(device));
         return s;
       }
     } catch (const c10::Error&) {
@@ -108,8 +113,9 @@ StatusOr<LatentStart> SpecularStart(const Model& model,
   if (!path.empty()) {
     std::error_code ec;
     fs::create_directories(path.parent_path(), ec);
-    std::vector<torch::Tensor> saved = {s.wplus};
-    saved.insert(saved.end(), s.noise.begin(), s.noise.end());
+    // On the host, so any device reads it.
+    std::vector<torch::Tensor> saved = {s.wplus.cpu()};
+    for (const auto& n : s.noise) saved.push_back(n.cpu());
     try {
       const std::string tmp = path.string() + ".tmp";
       torch::save(saved, tmp);
@@ -123,10 +129,12 @@ StatusOr<LatentStart> SpecularStart(const Model& model,
 
 bool ShowsHighlights(const torch::Tensor& photos) {
   torch::NoGradGuard no_grad;
-  auto lum = (photos.to(torch::kFloat32) *
-              torch::tensor({0.2126f, 0.7152f, 0.0722f}).view({1, 3, 1, 1}))
-                 .sum(1)
-                 .flatten(1);  // [N,HW]
+  const auto opts = photos.options().dtype(torch::kFloat32);
+  auto lum =
+      (photos.to(opts) *
+       torch::tensor({0.2126f, 0.7152f, 0.0722f}, opts).view({1, 3, 1, 1}))
+          .sum(1)
+          .flatten(1);  // [N,HW]
   int with = 0;
   for (int64_t i = 0; i < lum.size(0); ++i) {
     auto sorted = std::get<0>(lum[i].sort());

@@ -250,6 +250,13 @@ void Generator::To(torch::TensorOptions options) {
   for (torch::Tensor* t : impl_->tensors()) *t = t->to(options);
 }
 
+std::shared_ptr<Generator> Generator::CopyTo(torch::Device device) const {
+  std::shared_ptr<Generator> copy(
+      new Generator(std::make_unique<Impl>(*impl_)));
+  copy->To(options().device(device));
+  return copy;
+}
+
 torch::TensorOptions Generator::options() const {
   return impl_->constant.options();
 }

@@ -58,6 +58,8 @@ class Generator {
 
   // Moves weights to a device/dtype (e.g. kFloat64 for gradient checks).
   void To(torch::TensorOptions options);
+  // A copy with its weights on `device`; this generator is left as it is.
+  std::shared_ptr<Generator> CopyTo(torch::Device device) const;
   torch::TensorOptions options() const;
 
   // Every internal weight tensor (frozen: none requires grad).
