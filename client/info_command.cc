@@ -29,7 +29,7 @@ std::string Describe(const pb::ServerInfo& info) {
   std::ostringstream s;
   s << "version: " << info.version() << "\n";
   if (!info.replica().empty()) s << "replica: " << info.replica() << "\n";
-  s << "store: " << info.store() << "\n";
+  s << "store: " << info.store() << "\ndevice: " << info.device() << "\n";
   s << "methods:";
   for (int m : info.methods()) s << " " << pb::Method_Name(pb::Method(m));
   s << "\ninit modes:";

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <thread>
 
+#include "core/engine/device.h"
 #include "server/jobs/admission.h"
 
 namespace mg::server {
@@ -38,6 +39,8 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "tokens", c.tokens_file,
       "file of `TOKEN TENANT` lines; absent = no authentication");
   Add(app, "workers", c.workers, "jobs run at once")->check(CLI::Range(1, 256));
+  Add(app, "device", c.device,
+      "cpu, cuda (workers spread over every visible GPU) or cuda:N");
   Add(app, "threads-per-worker", c.threads_per_worker,
       "LibTorch threads per worker (0: hardware threads / workers)")
       ->check(CLI::Range(0, 1024));
@@ -128,6 +131,10 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return InvalidArgumentError(e.what());
   }
+  // Refused here, before anything is loaded: a CUDA request on a CPU-only
+  // build fails at start-up, not at the first job.
+  if (auto devices = DevicesFor(c.device); !devices.ok())
+    return devices.status();
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgumentError("--tls-cert and --tls-key go together");
   }

@@ -18,6 +18,7 @@ struct ServerConfig {
   std::string tokens_file;                        // empty: no authentication
   int workers = 1;
   int threads_per_worker = 0;  // 0: hardware concurrency / workers
+  std::string device = "cpu";  // cpu, cuda (workers over every GPU), cuda:N
   int queue_limit = 64;        // queued jobs, all tenants
   int max_images = 64;
   int64_t max_upload_bytes = int64_t{512} << 20;

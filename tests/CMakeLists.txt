@@ -10,6 +10,7 @@ set(MG_TEST_TOOLS_client mgserver mgclient)
 set(MG_TEST_TOOLS_bench mgbench)
 set(MG_TEST_TOOLS_render mgrender)
 set(MG_TEST_TOOLS_generator mgmodel)
+set(MG_TEST_TOOLS_device mgrecon mgserver mgbench mgrender)
 # Suites that time themselves run alone (ctest RUN_SERIAL): tests beside
 # them would change the speed they measure.
 set(MG_TEST_SERIAL_service "EtaAccuracy.*")

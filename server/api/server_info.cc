@@ -30,6 +30,7 @@ pb::ServerInfo MakeServerInfo(const ServerConfig& config,
   }
   info.set_store(config.shared_store() ? "postgresql" : "sqlite");
   info.set_replica(config.replica);
+  info.set_device(config.device);
 
   pb::ServerLimits* limits = info.mutable_limits();
   limits->set_max_images(upload_limits.max_images);

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/engine/device.h"
 #include "core/engine/model.h"
 #include "core/engine/threads.h"
 #include "server/api/auth.h"
@@ -257,8 +258,10 @@ int RunServer(const ServerConfig& config) {
     spdlog::warn("ETA calibration failed, first estimates use priors: {}",
                  timed.status().ToString());
   }
+  // ParseServerConfig has checked the device.
+  const std::vector<torch::Device> devices = DevicesFor(config.device).value();
   JobRunner runner(config.data_dir, model.get(), config.checkpoint_seconds,
-                   config.preview_resolution);
+                   config.preview_resolution, devices);
   Scheduler scheduler(config, store.get(), &hub, &metrics, &eta, &runner,
                       fingerprint);
   if (Status s = scheduler.Recover(); !s.ok()) {
@@ -330,9 +333,10 @@ int RunServer(const ServerConfig& config) {
   ready = true;
   spdlog::info(
       "mgserver {} listening on {} (port {}), metrics on {}, data {}, {} "
-      "worker(s) x {} thread(s)",
+      "worker(s) x {} thread(s) on {} ({} device(s))",
       config.version, config.listen, port, config.metrics_listen,
-      config.data_dir, config.workers, config.threads_per_worker);
+      config.data_dir, config.workers, config.threads_per_worker, config.device,
+      devices.size());
 
   sigset_t set;
   sigemptyset(&set);

@@ -36,15 +36,23 @@ namespace {
 // the furthest progress mark (progress_mark.h) soon.
 constexpr int kEngineCheckpointSteps = 10;
 
-// Test hook (tests/service/run_hardening_test.cc): MG_FAULT_INJECTION=throw
-// or bad_alloc makes every job throw after decoding, into the same wall a
-// c10::Error, cv::Exception or std::bad_alloc from the pipeline meets;
+// Test hook (tests/service/run_hardening_test.cc): MG_FAULT_INJECTION=throw,
+// bad_alloc or cuda_oom makes every job throw after decoding, into the same
+// wall a c10::Error (a GPU's c10::OutOfMemoryError among them),
+// cv::Exception or std::bad_alloc from the pipeline meets;
 // sigkill kills the process there, as the kernel's OOM killer would.
 void InjectFaultForTests() {
   const char* fault = std::getenv("MG_FAULT_INJECTION");
   if (fault == nullptr) return;
   if (std::string(fault) == "sigkill") std::raise(SIGKILL);
   if (std::string(fault) == "bad_alloc") throw std::bad_alloc();
+  if (std::string(fault) == "cuda_oom") {
+    const c10::SourceLocation here{__func__, __FILE__,
+                                   static_cast<uint32_t>(__LINE__)};
+    throw c10::OutOfMemoryError(
+        here,
+        "CUDA out of memory. Tried to allocate 2.00 GiB (injected fault)");
+  }
   if (std::string(fault) == "throw") {
     throw std::out_of_range("stoi (injected fault)");
   }
@@ -76,15 +84,45 @@ std::vector<std::string> SortedImages(const std::string& dir) {
 
 }  // namespace
 
+JobRunner::JobRunner(std::string data_dir, const Model* model,
+                     double checkpoint_seconds, int preview_resolution,
+                     std::vector<torch::Device> devices)
+    : data_dir_(std::move(data_dir)),
+      model_(model),
+      checkpoint_seconds_(checkpoint_seconds),
+      preview_resolution_(preview_resolution),
+      devices_(std::move(devices)),
+      runs_on_(devices_.size(), 0) {
+  if (model_ == nullptr) return;
+  for (const torch::Device& d : devices_) models_.push_back(model_->On(d));
+}
+
+size_t JobRunner::TakeDevice() const {
+  std::lock_guard<std::mutex> lock(devices_mu_);
+  const size_t slot = static_cast<size_t>(
+      std::min_element(runs_on_.begin(), runs_on_.end()) - runs_on_.begin());
+  ++runs_on_[slot];
+  return slot;
+}
+
+void JobRunner::ReturnDevice(size_t slot) const {
+  std::lock_guard<std::mutex> lock(devices_mu_);
+  --runs_on_[slot];
+}
+
 StatusOr<JobRunResult> JobRunner::Run(const JobRecord& record,
                                       ProgressSink* progress,
                                       CancelToken* cancel) const {
-  return CatchAll("job " + record.job.id(),
-                  [&] { return RunUnguarded(record, progress, cancel); });
+  const size_t slot = TakeDevice();
+  auto result = CatchAll("job " + record.job.id(), [&] {
+    return RunUnguarded(record, slot, progress, cancel);
+  });
+  ReturnDevice(slot);
+  return result;
 }
 
 StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
-                                               ProgressSink* next,
+                                               size_t slot, ProgressSink* next,
                                                CancelToken* cancel) const {
   const JobPaths paths = PathsFor(data_dir_, record.job.id());
   ProgressCheckpoint checkpoint(paths.progress,
@@ -126,14 +164,15 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   if (cancel->cancelled()) return CancelledError("cancelled before optimising");
 
   ReconstructOptions engine = ToReconstructOptions(options);
+  engine.device = devices_[slot];
   engine.checkpoint_path = paths.checkpoint;
   engine.checkpoint_every = kEngineCheckpointSteps;
   engine.cache_dir = data_dir_ + "/cache";
   MG_RETURN_IF_ERROR(MakeDirs(engine.cache_dir));
   MG_ASSIGN_OR_RETURN(
       ReconstructResult result,
-      Reconstruct(capture, NeedsModel(options) ? model_ : nullptr, engine,
-                  progress, cancel));
+      Reconstruct(capture, NeedsModel(options) ? &models_[slot] : nullptr,
+                  engine, progress, cancel));
   if (cancel->cancelled()) return CancelledError("cancelled");
 
   Announce(progress, "write");
@@ -141,8 +180,9 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   RemoveTree(partial);
   MG_RETURN_IF_ERROR(WriteReconstruction(result, partial));
   // preview.png (and turntable.mp4 when asked): docs/maps.md.
-  MG_RETURN_IF_ERROR(WriteRelitPreview(
-      result.maps, partial, options.turntable_frames(), preview_resolution_));
+  MG_RETURN_IF_ERROR(WriteRelitPreview(result.maps.to(engine.device), partial,
+                                       options.turntable_frames(),
+                                       preview_resolution_));
   if (!registration_report.empty()) {
     std::ofstream(partial + "/registration.json") << registration_report;
   }

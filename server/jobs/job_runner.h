@@ -2,8 +2,12 @@
 // reconstruct -> write results, reporting stages and steps to `progress`.
 #pragma once
 
+#include <torch/types.h>
+
 #include <functional>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "core/engine/model.h"
 #include "core/engine/progress.h"
@@ -22,13 +26,12 @@ class JobRunner {
   // `model` may be null (per-pixel jobs only); it outlives the runner.
   // The job's progress mark (progress_mark.h) is written after decoding and
   // then every `checkpoint_seconds` of optimisation.
-  // preview.png is `preview_resolution` pixels square.
+  // preview.png is `preview_resolution` pixels square. A run takes the
+  // device of `devices` with the fewest runs on it (workers spread over the
+  // GPUs); the model is copied to each device once, here.
   JobRunner(std::string data_dir, const Model* model,
-            double checkpoint_seconds = 2, int preview_resolution = 512)
-      : data_dir_(std::move(data_dir)),
-        model_(model),
-        checkpoint_seconds_(checkpoint_seconds),
-        preview_resolution_(preview_resolution) {}
+            double checkpoint_seconds = 2, int preview_resolution = 512,
+            std::vector<torch::Device> devices = {torch::kCPU});
 
   // Writes DATA/jobs/<id>/output atomically and durably. CANCELLED when
   // `cancel` fired. Never throws: what the pipeline throws comes back as
@@ -38,14 +41,22 @@ class JobRunner {
   const Model* model() const { return model_; }
 
  private:
-  StatusOr<JobRunResult> RunUnguarded(const JobRecord& record,
+  StatusOr<JobRunResult> RunUnguarded(const JobRecord& record, size_t slot,
                                       ProgressSink* progress,
                                       CancelToken* cancel) const;
+
+  // Index into devices_ of the least used device, counted as taken.
+  size_t TakeDevice() const;
+  void ReturnDevice(size_t slot) const;
 
   std::string data_dir_;
   const Model* model_;
   double checkpoint_seconds_;
   int preview_resolution_;
+  std::vector<torch::Device> devices_;
+  std::vector<Model> models_;  // model_ on each device, when there is one
+  mutable std::mutex devices_mu_;
+  mutable std::vector<int> runs_on_;  // per device
 };
 
 }  // namespace mg::server

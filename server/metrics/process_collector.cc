@@ -2,11 +2,14 @@
 
 #include <dirent.h>
 #include <sys/resource.h>
+#include <torch/cuda.h>
 #include <unistd.h>
 
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include "core/engine/device_memory.h"
 
 namespace mg::server {
 
@@ -95,6 +98,32 @@ prometheus::MetricFamily One(const char* name, const char* help,
   return {name, help, type, {metric}};
 }
 
+// mg_gpu_memory_bytes{device, kind} from LibTorch's caching allocator, per
+// visible GPU; none without CUDA (device_memory.h).
+void AddGpuMemory(std::vector<prometheus::MetricFamily>& out) {
+  prometheus::MetricFamily family{
+      "mg_gpu_memory_bytes",
+      "GPU memory per device: allocated (in tensors), reserved (held by "
+      "LibTorch's caching allocator) and total.",
+      prometheus::MetricType::Gauge,
+      {}};
+  const auto count = static_cast<int64_t>(torch::cuda::device_count());
+  for (int64_t i = 0; i < count; ++i) {
+    const torch::Device device(torch::kCUDA, static_cast<c10::DeviceIndex>(i));
+    const DeviceMemory m = DeviceMemoryOf(device);
+    for (const auto& [kind, bytes] : {std::pair{"allocated", m.allocated_bytes},
+                                      std::pair{"reserved", m.reserved_bytes},
+                                      std::pair{"total", m.total_bytes}}) {
+      if (bytes < 0) continue;
+      prometheus::ClientMetric metric;
+      metric.label = {{"device", device.str()}, {"kind", kind}};
+      metric.gauge.value = static_cast<double>(bytes);
+      family.metric.push_back(metric);
+    }
+  }
+  if (!family.metric.empty()) out.push_back(std::move(family));
+}
+
 }  // namespace
 
 std::vector<prometheus::MetricFamily> ProcessCollector::Collect() const {
@@ -126,6 +155,7 @@ std::vector<prometheus::MetricFamily> ProcessCollector::Collect() const {
   out.push_back(One("mg_memory_limit_bytes",
                     "Memory limit of the server's cgroup; 0 when unlimited.",
                     MetricType::Gauge, CgroupMemoryLimit()));
+  AddGpuMemory(out);
   return out;
 }
 

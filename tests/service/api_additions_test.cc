@@ -97,6 +97,7 @@ TEST_F(ApiAdditions, ServerInfoReportsTheConfiguredLimits) {
   EXPECT_TRUE(info.model_files().empty());
   EXPECT_TRUE(info.model_hash().empty());
   EXPECT_EQ(info.store(), "sqlite");
+  EXPECT_EQ(info.device(), "cpu");
   const std::set<int> resolutions(info.limits().resolutions().begin(),
                                   info.limits().resolutions().end());
   EXPECT_TRUE(resolutions.count(256) && resolutions.count(8));
@@ -111,6 +112,7 @@ TEST_F(ApiAdditions, ServerInfoReportsTheConfiguredLimits) {
   EXPECT_EQ(printed.at("limits").at("max_images"), kMaxImages);
   EXPECT_EQ(printed.at("limits").at("max_upload_bytes"), "3000000");
   EXPECT_EQ(printed.at("methods"), json::array({"PERPIXEL"}));
+  EXPECT_EQ(printed.at("device"), "cpu");
   ClientResult human = RunClient({"--server", server_->address(), "info"});
   ASSERT_EQ(human.exit_code, 0) << human.err;
   EXPECT_NE(human.out.find("images per job: 9"), std::string::npos)

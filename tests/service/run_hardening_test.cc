@@ -78,7 +78,7 @@ class RunHardening : public ::testing::Test {
 };
 
 TEST_F(RunHardening, ThrowInsideJobFailsItAndServerKeepsServing) {
-  for (const char* fault : {"throw", "bad_alloc"}) {
+  for (const char* fault : {"throw", "bad_alloc", "cuda_oom"}) {
     SCOPED_TRACE(fault);
     ServerProcess server(root_ + "/data-" + fault);
     {
@@ -100,6 +100,12 @@ TEST_F(RunHardening, ThrowInsideJobFailsItAndServerKeepsServing) {
       EXPECT_NE(last.error().find("RESOURCE_EXHAUSTED"), std::string::npos)
           << last.error();
       EXPECT_EQ(last.error_code(), pb::JOB_ERROR_RESOURCE_EXHAUSTED);
+    }
+    if (std::string(fault) == "cuda_oom") {  // a GPU's c10::OutOfMemoryError
+      EXPECT_NE(last.error().find("the device ran out of memory: CUDA out of "
+                                  "memory"),
+                std::string::npos)
+          << last.error();
     }
     EXPECT_TRUE(Answers(stub.get()));
     // The same worker takes the next job: the process and its pool live.

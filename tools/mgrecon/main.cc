@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <map>
 
+#include "core/engine/device.h"
 #include "core/engine/optim/reconstruct.h"
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
@@ -24,7 +25,7 @@ int main(int argc, char** argv) {
       "Reconstruct SVBRDF maps (MaterialGAN or per-pixel) from a "
       "registered capture"};
   std::string capture_dir, model_path, out_dir, method_name;
-  std::string init_name = "adaptive";
+  std::string init_name = "adaptive", device_name = "cpu";
   int iterations = 0, resolution = 0, threads = 0;
   bool adaptive = false, public_mode = false, dry_run = false;
   std::vector<int> refine;
@@ -85,12 +86,19 @@ int main(int argc, char** argv) {
   app.add_option("--cache-dir", o.cache_dir, "derived-start cache");
   app.add_option("--checkpoint", o.checkpoint_path, "resume file");
   app.add_option("--threads", threads, "LibTorch threads (0 = all)");
+  app.add_option("--device", device_name, "cpu, cuda or cuda:N");
   app.add_flag("--public", public_mode,
                "public code's behaviour: fresh Adam each step, lr 0.02, "
                "1000 iterations, public start selection, 8-bit hand-offs");
   app.set_version_flag("--version", std::string("mgrecon ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
 
+  auto device = mg::ParseDevice(device_name);
+  if (!device.ok()) {
+    std::fprintf(stderr, "mgrecon: %s\n", device.status().ToString().c_str());
+    return 2;
+  }
+  o.device = *device;
   mg::SetEngineThreads(threads);
   if (method_name.empty())
     method_name = model_path.empty() ? "perpixel" : "materialgan";

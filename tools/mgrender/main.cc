@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/engine/capture.h"
+#include "core/engine/device.h"
 #include "core/engine/flash_renderer.h"
 #include "core/engine/threads.h"
 #include "core/io/capture_io.h"
@@ -174,14 +175,18 @@ int main(int argc, char** argv) {
   app.add_option("--point-light", o.point_light,
                  "--envmap: add a point light at X Y Z (cm, material frame)")
       ->expected(3);
-  app.add_option("--device", o.relight.device, "--envmap: cpu or cuda")
-      ->check(CLI::IsMember({"cpu", "cuda"}));
+  app.add_option("--device", o.relight.device, "--envmap: cpu, cuda or cuda:N");
   app.add_option("--dtype", o.dtype, "render precision")
       ->check(CLI::IsMember({"float32", "float64"}));
   app.add_option("--threads", o.threads,
                  "LibTorch threads (default: all cores)");
   app.set_version_flag("--version", std::string("mgrender ") + mg::kVersion);
   CLI11_PARSE(app, argc, argv);
+  // Refused at start-up, before any file is read.
+  if (auto device = mg::ParseDevice(o.relight.device); !device.ok()) {
+    std::fprintf(stderr, "mgrender: %s\n", device.status().ToString().c_str());
+    return 1;
+  }
   mg::SetEngineThreads(o.threads);
   mg::Status status;
   try {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/engine/device.h"
 #include "core/engine/flash_renderer.h"
 #include "core/io/cv_tensor.h"
 #include "core/io/environment_io.h"
@@ -63,21 +64,12 @@ Status CreateDir(const fs::path& dir) {
   return OkStatus();
 }
 
-StatusOr<torch::Device> ChooseDevice(const std::string& name) {
-  if (name == "cpu") return torch::Device(torch::kCPU);
-  if (!torch::cuda::is_available()) {
-    return FailedPreconditionError(
-        "--device cuda: this LibTorch build sees no CUDA device");
-  }
-  return torch::Device(torch::kCUDA);
-}
-
 }  // namespace
 
 Status RunRelight(const torch::Tensor& maps, const RelightOptions& o) {
   MG_ASSIGN_OR_RETURN(torch::Tensor radiance,
                       LoadEnvironmentRadiance(o.envmap));
-  MG_ASSIGN_OR_RETURN(torch::Device device, ChooseDevice(o.device));
+  MG_ASSIGN_OR_RETURN(torch::Device device, ParseDevice(o.device));
   const auto options =
       torch::TensorOptions().dtype(torch::kFloat32).device(device);
   MG_ASSIGN_OR_RETURN(EnvironmentMap env,
