@@ -7,11 +7,13 @@
 #include <string>
 #include <thread>
 
+#include "bench/mgbench/device_jobs.h"
 #include "bench/mgbench/flags.h"
 #include "bench/mgbench/matrix.h"
 #include "bench/mgbench/skips.h"
 #include "bench/mgbench/stability.h"
 #include "bench/mgbench/throughput.h"
+#include "core/engine/device.h"
 #include "generated/version.h"
 
 namespace {
@@ -29,6 +31,9 @@ Modes (any combination; --quick when none is given):
   --stability    extreme maps, lights, learning rates, float32 vs float64
                  -> DIR/stability.json
   --skips        what each skip saves and costs -> DIR/skips.json
+  --device-jobs  the default, public and paper jobs through Reconstruct on a
+                 synthetic capture at --res (default 512) on --device, plus
+                 the preview -> DIR/device_jobs.json (scripts/gpu-bench)
 Options:
   --scale F          common factor on every iteration count (matrix, skips)
   --res N            scene (and random generator) resolution
@@ -46,7 +51,7 @@ Options:
                      schedule, decay, phase-steps, lr, lr-final, warmup,
                      noise-lr, beta1, trials, min, max, window, tol, vgg-views)
   --snapshot-every N steps between error points
-  --device D         throughput device (cpu, cuda)
+  --device D         cpu, cuda or cuda:N (matrix jobs and throughput)
   --budget-s S       throughput: skip jobs that would not fit
   --threads N        LibTorch threads (default: all hardware threads; 1
                      for --quick, whose tiny tensors are latency-bound)
@@ -72,8 +77,8 @@ int main(int argc, char** argv) {
   using namespace mg::bench;
   auto flags = Flags::Parse(
       argc, argv,
-      {"quick", "full", "throughput", "stability", "skips", "full-size",
-       "iteration", "job", "vgg", "help", "version"},
+      {"quick", "full", "throughput", "stability", "skips", "device-jobs",
+       "full-size", "iteration", "job", "vgg", "help", "version"},
       {"out", "scale", "res", "gen-res", "gen-channels", "model", "cards",
        "scenes", "configs", "snapshot-every", "device", "budget-s", "threads"});
   if (!flags.ok()) {
@@ -95,6 +100,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string out = f.Get("out", "");
+  const std::string device_name = f.Get("device", "cpu");
+  auto device = mg::ParseDevice(device_name);
+  if (!device.ok()) {
+    std::fprintf(stderr, "mgbench: %s\n", device.status().ToString().c_str());
+    return 2;
+  }
   auto threads = f.GetInt("threads", 0);
   auto scale = f.GetDouble("scale", -1);
   auto res = f.GetInt("res", 0);
@@ -104,7 +115,7 @@ int main(int argc, char** argv) {
   auto budget = f.GetDouble("budget-s", 0);
   for (const mg::Status& s :
        {threads.status(), scale.status(), res.status(), channels.status(),
-        every.status(), budget.status()})
+        gen_res.status(), every.status(), budget.status()})
     if (!s.ok()) return Fail(s);
   const int hardware = static_cast<int>(std::thread::hardware_concurrency());
   const int n_threads = *threads > 0 ? *threads : hardware;
@@ -115,7 +126,7 @@ int main(int argc, char** argv) {
 
   const bool any_mode = f.Has("quick") || f.Has("full") ||
                         f.Has("throughput") || f.Has("stability") ||
-                        f.Has("skips");
+                        f.Has("skips") || f.Has("device-jobs");
   if (f.Has("quick") || f.Has("full") || !any_mode) {
     MatrixSettings m = f.Has("full") ? FullMatrix() : QuickMatrix();
     if (f.Has("full-size")) {
@@ -139,6 +150,7 @@ int main(int argc, char** argv) {
           "perpixel";
     }
     m.threads = f.Has("full") ? n_threads : quick_threads;
+    m.device = *device;
     if (auto s = RunMatrix(m, out); !s.ok()) return Fail(s);
   }
   if (f.Has("throughput")) {
@@ -148,7 +160,7 @@ int main(int argc, char** argv) {
     if (*res > 0) t.generator.resolution = *res;
     if (*channels > 0) t.generator.max_channels = *channels;
     t.model_dir = f.Get("model", "");
-    t.device = f.Get("device", "cpu");
+    t.device = device_name;
     t.job = f.Has("job");
     t.budget_s = *budget;
     if (*scale > 0) t.job_scale = *scale;
@@ -171,6 +183,19 @@ int main(int argc, char** argv) {
     sk.model_dir = f.Get("model", "");
     sk.threads = n_threads;
     if (auto s = RunSkips(sk, out); !s.ok()) return Fail(s);
+  }
+  if (f.Has("device-jobs")) {
+    DeviceJobSettings d;
+    d.device = *device;
+    d.model_dir = f.Get("model", "");
+    if (*res > 0) d.photo_resolution = *res;
+    if (*gen_res > 0) d.generator.resolution = *gen_res;
+    if (*channels > 0) d.generator.max_channels = *channels;
+    if (*every > 0) d.snapshot_every = *every;
+    if (*scale > 0) d.scale = *scale;
+    d.configs = f.Get("configs", d.configs);
+    d.threads = n_threads;
+    if (auto s = RunDeviceJobs(d, out); !s.ok()) return Fail(s);
   }
   return 0;
 }

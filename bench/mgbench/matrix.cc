@@ -12,6 +12,7 @@
 #include "bench/mgbench/scenes.h"
 #include "core/engine/json_writer.h"
 #include "core/engine/optim/starts.h"
+#include "core/engine/threads.h"
 #ifdef MG_BENCH_IO
 #include "bench/mgbench/plot.h"
 #endif
@@ -89,6 +90,9 @@ MatrixSettings FullMatrix() {
 }
 
 Status RunMatrix(const MatrixSettings& s, const std::string& out_dir) {
+  // Threads and the host allocator first: the specular start derived
+  // below runs with them, as every timed run does.
+  SetEngineThreads(s.threads);
   std::filesystem::create_directories(out_dir);
   std::string model_note;
   MG_ASSIGN_OR_RETURN(Model model,
@@ -98,7 +102,10 @@ Status RunMatrix(const MatrixSettings& s, const std::string& out_dir) {
   // deployment's data directory; derive it before any run is timed.
   const std::string cache = out_dir + "/cache";
   MG_RETURN_IF_ERROR(SpecularStart(model, cache).status());
-  for (auto& c : configs) c.options.cache_dir = cache;
+  for (auto& c : configs) {
+    c.options.cache_dir = cache;
+    c.options.device = s.device;
+  }
   std::vector<Scene> scenes;
   for (const auto& name : Split(s.scenes)) {
     auto scene = MakeScene(name, s, model);

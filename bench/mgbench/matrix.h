@@ -2,6 +2,8 @@
 // selected scene -> bench.json (+ PNG plots when built with I/O).
 #pragma once
 
+#include <torch/types.h>
+
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@ struct MatrixSettings {
   int views = 7;        // synthetic scenes (last 2 held out)
   int snapshot_every = 10;  // steps between points
   int threads = 0;
+  torch::Device device = torch::kCPU;  // where the jobs run
 };
 
 // Quick: 64^2 scenes, a 64^2 random generator (32 channels), 1/10 of

@@ -161,8 +161,9 @@ std::string JoinArray(const std::vector<std::string>& items) {
   return s + "]";
 }
 
-// A whole job assembled from the engine's pieces on the device (Reconstruct
-// itself runs on the CPU): trial of both starts batched, then the main run.
+// A latent job assembled from the engine's pieces on the device: trial of
+// both starts batched, then the main run (no refinement or preview;
+// --device-jobs times the jobs users submit, through Reconstruct).
 StatusOr<double> JobSeconds(const Setup& u, int trial_iterations, int batch,
                             int iterations, double lr, OptimizerMode mode,
                             const Device& d) {
@@ -404,8 +405,9 @@ Status RunThroughput(const ThroughputSettings& s, const std::string& out_dir) {
       JsonObject job;
       job.Add("job_scale", s.job_scale)
           .Add("note",
-               "jobs assembled from LatentProblem + RunFit on the device "
-               "(Reconstruct runs on the CPU); specular start derived");
+               "latent jobs assembled from LatentProblem + RunFit on the "
+               "device (--device-jobs times Reconstruct); specular start "
+               "derived");
       struct JobSpec {
         const char* name;
         int trial, batch, iterations;

@@ -121,3 +121,36 @@ TEST(Mgbench, RejectsUnknownConfigsByName) {
 }
 
 }  // namespace
+
+// scripts/gpu-bench's mode on the CPU with a tiny generator: the default,
+// public and paper jobs through Reconstruct, the default one timed whole
+// with its preview, each configuration's curve and its time to public's
+// final held-out error.
+TEST(Mgbench, DeviceJobsRecordsTheDefaultJobAndEachSchedule) {
+  const auto out = FreshDir("device_jobs");
+  ASSERT_EQ(RunBench("--device-jobs --device cpu --res 64 --gen-res 32 "
+                     "--gen-channels 16 --scale 0.02 --snapshot-every 2",
+                     out),
+            0)
+      << std::ifstream(out / "log.txt").rdbuf();
+  const json j = ReadJson(out / "device_jobs.json");
+  EXPECT_EQ(j.at("device"), "cpu");
+  EXPECT_EQ(j.at("photo_resolution"), 64);
+  const json& job = j.at("default_job");
+  EXPECT_EQ(job.at("config"), "adaptive");
+  EXPECT_GT(job.at("reconstruct_seconds").get<double>(), 0);
+  EXPECT_GT(job.at("preview_seconds").get<double>(), 0);
+  const double heldout = job.at("heldout_rmse").get<double>();
+  EXPECT_TRUE(heldout > 0 && heldout < 1) << heldout;
+  std::set<std::string> names;
+  for (const auto& c : j.at("configs")) {
+    SCOPED_TRACE(c.dump());
+    names.insert(c.at("config").get<std::string>());
+    EXPECT_EQ(c.at("status"), "ok");
+    EXPECT_GT(c.at("steps").get<int>(), 0);
+    EXPECT_GT(c.at("step_ms").get<double>(), 0);
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"adaptive", "public", "paper"}));
+  EXPECT_GT(j.at("public_final_heldout_rmse").get<double>(), 0);
+  EXPECT_EQ(j.at("curves").size(), 3u);
+}
