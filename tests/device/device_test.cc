@@ -94,8 +94,9 @@ TEST(EngineFactories, EveryTensorIsCreatedWithTheJobsOptions) {
          "  return torch::from_blob(p, {3}).clone();\n"
          "}\n"
          "// torch::ones({2}) in a comment is not a call\n"
-         "torch::Tensor C(torch::TensorOptions o) { return torch::ones({2}, "
-         "o); }\n";
+         "torch::Tensor C(torch::TensorOptions opts) {\n"
+         "  return torch::ones({2}, opts);\n"
+         "}\n";
   const auto broken = RunShell(check + " " + copy);
   EXPECT_EQ(broken.exit_code, 1) << broken.output;
   EXPECT_NE(broken.output.find("core/engine/broken.cc:2: torch::zeros("),
@@ -106,7 +107,7 @@ TEST(EngineFactories, EveryTensorIsCreatedWithTheJobsOptions) {
       << broken.output;
   EXPECT_EQ(broken.output.find("broken.cc:6"), std::string::npos)
       << broken.output;
-  EXPECT_EQ(broken.output.find("broken.cc:7"), std::string::npos)
+  EXPECT_EQ(broken.output.find("broken.cc:8"), std::string::npos)
       << broken.output;
   RunShell("rm -rf " + copy);
 }
