@@ -214,7 +214,7 @@ func watch(ctx context.Context, client pb.MaterialGanClient, id string,
 		streamCtx, cancel := context.WithCancel(ctx)
 		stream, err := client.WatchJob(streamCtx,
 			&pb.WatchJobRequest{Id: id, AfterSeq: w.lastSeq}, grpc.WaitForReady(true))
-		read := 0
+		read, cut := 0, false
 		for err == nil {
 			var event *pb.JobEvent
 			if event, err = stream.Recv(); err != nil {
@@ -233,16 +233,18 @@ func watch(ctx context.Context, client pb.MaterialGanClient, id string,
 			case pb.EventKind_WARNING:
 				fmt.Println("warning:", event.Message)
 			}
+			// Cut as a proxy would; stop reading at once, since events
+			// already buffered would still arrive after the cancel.
 			if breakAfter > 0 && read == breakAfter {
-				cancel() // as a proxy cutting the stream would
+				cut = true
+				break
 			}
 		}
 		cancel()
-		if err == io.EOF {
-			return w, nil
-		}
-		brokenOnPurpose := status.Code(err) == codes.Canceled && read == breakAfter
-		if !brokenOnPurpose {
+		if !cut {
+			if err == io.EOF {
+				return w, nil
+			}
 			r := refusalOf(err)
 			if !r.retryable() || failures == len(backoff) {
 				return w, r

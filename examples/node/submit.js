@@ -149,14 +149,14 @@ async function submit(client, auth, captureDir, options) {
 async function watch(client, auth, id, breakAfter) {
   let lastSeq = 0, resumes = 0, failures = 0, state = 'JOB_STATE_UNSPECIFIED';
   for (;;) {
-    let read = 0;
+    let read = 0, cut = false;
     const outcome = await new Promise((resolve) => {
       const call = client.WatchJob({id, after_seq: lastSeq}, auth,
                                    {waitForReady: true});
       call.on('data', (event) => {
         // Seen already: a heartbeat repeats the last seq. (Seqs may skip: a
         // finished job's history keeps no PROGRESS.)
-        if (event.seq <= lastSeq) return;
+        if (cut || event.seq <= lastSeq) return;
         lastSeq = event.seq;
         read++;
         failures = 0;
@@ -166,14 +166,18 @@ async function watch(client, auth, id, breakAfter) {
         } else if (event.kind === 'WARNING') {
           console.log('warning:', event.message);
         }
-        if (breakAfter && read === breakAfter) call.cancel();  // as a proxy would
+        // Cut as a proxy would; ignore what was already buffered.
+        if (breakAfter && read === breakAfter) {
+          cut = true;
+          call.cancel();
+        }
       });
       call.on('error', resolve);
       call.on('end', () => resolve(null));
     });
-    if (outcome === null) return {state, events: lastSeq, resumes};
-    if (!isStatus(outcome)) throw outcome;
-    if (!(outcome.code === S.CANCELLED && read === breakAfter)) {
+    if (!cut) {
+      if (outcome === null) return {state, events: lastSeq, resumes};
+      if (!isStatus(outcome)) throw outcome;
       const refusal = new Refusal(outcome);
       if (!refusal.retryable() || failures === BACKOFF_S.length) throw refusal;
       await sleep(refusal.retryS || BACKOFF_S[failures++]);

@@ -172,7 +172,7 @@ def watch(stub, auth, job_id, break_after):
     while True:
         stream = stub.WatchJob(pb.WatchJobRequest(id=job_id, after_seq=last_seq),
                                metadata=auth, wait_for_ready=True)
-        read = 0
+        read, cut = 0, False
         try:
             for event in stream:
                 # Seen already: a heartbeat repeats the last seq. (Seqs may
@@ -185,18 +185,21 @@ def watch(stub, auth, job_id, break_after):
                     print("state", pb.JobState.Name(state), flush=True)
                 elif event.kind == pb.WARNING:
                     print("warning:", event.message, flush=True)
+                # Cut as a proxy would; stop reading at once, since events
+                # already buffered would still arrive after the cancel.
                 if break_after and read == break_after:
-                    stream.cancel()  # as a proxy cutting the stream would
-            return state, last_seq, resumes
+                    stream.cancel()
+                    cut = True
+                    break
+            if not cut:
+                return state, last_seq, resumes
         except grpc.RpcError as err:
             refusal = Refusal(err)
-            broken_on_purpose = err.code() == C.CANCELLED and read == break_after
-            if not broken_on_purpose:
-                if not refusal.retryable() or failures == len(WATCH_BACKOFF_S):
-                    raise refusal
-                time.sleep(refusal.retry_s or WATCH_BACKOFF_S[failures])
-                failures += 1
-            resumes += 1
+            if not refusal.retryable() or failures == len(WATCH_BACKOFF_S):
+                raise refusal
+            time.sleep(refusal.retry_s or WATCH_BACKOFF_S[failures])
+            failures += 1
+        resumes += 1
 
 
 def safe_path(out_dir, name):
