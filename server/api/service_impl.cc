@@ -312,10 +312,10 @@ Status MaterialGanService::Watch(grpc::ServerContext* ctx,
   if (after_seq < 0) return FieldError("after_seq", "after_seq must be >= 0");
   WatchHeartbeat heartbeat(record.job.id(), d_.config->watch_heartbeat_s,
                            after_seq);
-  if (ClusterStore* cluster = d_.store->cluster()) {
+  if (d_.config->shared_store()) {
     JobRecord latest;
     MG_ASSIGN_OR_RETURN(
-        bool ended, StreamStoreEvents(cluster, d_.store, ctx, record.job.id(),
+        bool ended, StreamStoreEvents(d_.store, ctx, record.job.id(),
                                       &after_seq, writer, &heartbeat, &latest));
     if (!ended) WriteStoredOutcome(latest, after_seq, writer);
     return OkStatus();

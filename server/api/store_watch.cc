@@ -15,16 +15,15 @@ constexpr int64_t kEndGraceMs = 3000;
 
 }  // namespace
 
-StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
-                                 grpc::ServerContext* ctx,
+StatusOr<bool> StreamStoreEvents(JobStore* store, grpc::ServerContext* ctx,
                                  const std::string& id, int64_t* after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer,
                                  WatchHeartbeat* heartbeat, JobRecord* latest) {
-  int64_t generation = cluster->WaitForChange(-1, std::chrono::seconds(0));
+  int64_t generation = store->WaitForChange(-1, std::chrono::seconds(0));
   while (true) {
     if (ctx->IsCancelled()) return CancelledError("watcher went away");
     StatusOr<std::vector<pb::JobEvent>> events =
-        cluster->Events(id, *after_seq, kPage);
+        store->Events(id, *after_seq, kPage);
     if (events.ok()) {
       for (const pb::JobEvent& e : *events) {
         if (!writer->Write(e)) return CancelledError("watcher went away");
@@ -47,7 +46,7 @@ StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
       return CancelledError("watcher went away");
     }
     // The database may be restarting: keep the watcher and try again.
-    generation = cluster->WaitForChange(generation, kPoll);
+    generation = store->WaitForChange(generation, kPoll);
   }
 }
 

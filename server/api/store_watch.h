@@ -9,7 +9,7 @@
 #include <string>
 
 #include "server/api/watch_heartbeat.h"
-#include "server/store/cluster_store.h"
+#include "server/store/job_store.h"
 
 namespace mg::server {
 
@@ -18,8 +18,7 @@ namespace mg::server {
 // when the job is finished but the log lacks its end (the replica died between
 // the commit and the flush); *latest is then its record, for the caller to
 // answer from.
-StatusOr<bool> StreamStoreEvents(ClusterStore* cluster, JobStore* store,
-                                 grpc::ServerContext* ctx,
+StatusOr<bool> StreamStoreEvents(JobStore* store, grpc::ServerContext* ctx,
                                  const std::string& id, int64_t* after_seq,
                                  grpc::ServerWriter<pb::JobEvent>* writer,
                                  WatchHeartbeat* heartbeat, JobRecord* latest);

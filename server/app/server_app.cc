@@ -30,7 +30,6 @@
 #include "server/jobs/job_runner.h"
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
-#include "server/store/cluster_store.h"
 #include "server/store/open_job_store.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
@@ -235,8 +234,8 @@ int RunServer(const ServerConfig& config) {
   hub.SetArchive(&archive);
   // Replicas serve each other's watchers from the store's event log.
   std::unique_ptr<EventLog> event_log;
-  if (ClusterStore* cluster = store->cluster()) {
-    event_log = std::make_unique<EventLog>(cluster);
+  if (config.shared_store()) {
+    event_log = std::make_unique<EventLog>(store.get());
     hub.SetSink(
         [log = event_log.get()](const std::string& id, const pb::JobEvent& e) {
           log->Append(id, e);
@@ -352,9 +351,7 @@ int RunServer(const ServerConfig& config) {
   scheduler.Shutdown();
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   if (http) http->Stop();
-  if (ClusterStore* cluster = store->cluster()) {
-    (void)cluster->RetireReplica();  // the name is free at once
-  }
+  (void)store->RetireReplica();  // the name is free at once
   spdlog::info("stopped");
   return 0;
 }

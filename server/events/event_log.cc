@@ -4,7 +4,7 @@
 
 namespace mg::server {
 
-EventLog::EventLog(ClusterStore* store) : store_(store) {
+EventLog::EventLog(JobStore* store) : store_(store) {
   thread_ = std::thread([this] { Loop(); });
 }
 

@@ -14,13 +14,13 @@
 #include <utility>
 #include <vector>
 
-#include "server/store/cluster_store.h"
+#include "server/store/job_store.h"
 
 namespace mg::server {
 
 class EventLog {
  public:
-  explicit EventLog(ClusterStore* store);
+  explicit EventLog(JobStore* store);
   ~EventLog();  // writes what is pending
 
   void Append(const std::string& job_id, const pb::JobEvent& event);
@@ -34,7 +34,7 @@ class EventLog {
   void Loop();
   void Flush();
 
-  ClusterStore* store_;
+  JobStore* store_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<std::pair<std::string, pb::JobEvent>> pending_;

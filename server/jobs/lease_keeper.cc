@@ -4,8 +4,8 @@
 
 namespace mg::server {
 
-LeaseKeeper::LeaseKeeper(ClusterStore* store, double lease_seconds,
-                         ClusterStore::CrashVerdict quarantine,
+LeaseKeeper::LeaseKeeper(JobStore* store, double lease_seconds,
+                         JobStore::CrashVerdict quarantine,
                          std::function<void(const JobRecord&)> on_requeued)
     : store_(store),
       lease_ms_(static_cast<int64_t>(lease_seconds * 1000)),

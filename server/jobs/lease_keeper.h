@@ -1,4 +1,4 @@
-// Keeps a replica's leases on a shared store (server/store/cluster_store.h)
+// Keeps a replica's leases on the job store (server/store/job_store.h)
 // alive: renews them every third of the lease, stops a run whose lease is
 // gone or that was cancelled through another replica, and sends the jobs of
 // replicas that stopped renewing back to the queue.
@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "server/store/cluster_store.h"
+#include "server/store/job_store.h"
 
 namespace mg::server {
 
@@ -26,8 +26,8 @@ class LeaseKeeper {
   using OnVerdict = std::function<void(Verdict)>;
   // `quarantine` decides on the dead replicas' jobs (RequeueExpired);
   // `on_requeued` sees the jobs RequeueExpired changed (to publish them).
-  LeaseKeeper(ClusterStore* store, double lease_seconds,
-              ClusterStore::CrashVerdict quarantine,
+  LeaseKeeper(JobStore* store, double lease_seconds,
+              JobStore::CrashVerdict quarantine,
               std::function<void(const JobRecord&)> on_requeued);
   ~LeaseKeeper();
 
@@ -43,9 +43,9 @@ class LeaseKeeper {
   void Loop();
   void RenewOnce();
 
-  ClusterStore* store_;
+  JobStore* store_;
   const int64_t lease_ms_;
-  const ClusterStore::CrashVerdict quarantine_;
+  const JobStore::CrashVerdict quarantine_;
   std::function<void(const JobRecord&)> on_requeued_;
   std::mutex mu_;
   std::map<std::string, OnVerdict> tracked_;

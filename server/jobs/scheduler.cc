@@ -35,7 +35,7 @@ Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
       eta_(eta),
       runner_(runner),
       model_fingerprint_(std::move(model_fingerprint)),
-      cluster_(store->cluster()) {
+      cluster_(config.shared_store() ? store : nullptr) {
   if (cluster_) {
     leases_ = std::make_unique<LeaseKeeper>(
         cluster_, config_.lease_seconds,

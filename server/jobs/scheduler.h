@@ -106,7 +106,7 @@ class Scheduler {
   EtaEstimator* eta_;
   const JobRunner* runner_;
   const std::string model_fingerprint_;
-  ClusterStore* const cluster_;          // null: this server alone
+  JobStore* const cluster_;              // null: this server alone
   std::unique_ptr<LeaseKeeper> leases_;  // with cluster_
 
   mutable std::mutex mu_;

@@ -1,11 +1,16 @@
-// Durable job metadata behind an interface: the embedded SQLite store is the
-// default; a shared database can implement the same calls for replicas.
+// Durable job metadata and the job queue behind one interface, implemented
+// by the embedded SQLite file (one server) and by PostgreSQL (replicas
+// sharing it): workers claim jobs under leases, cancels reach the holder of
+// a job's lease, and the store keeps every job's events.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/engine/status.h"
@@ -26,7 +31,7 @@ struct JobRecord {
   // What the idempotency key stands for ("<header hash>:<content hash>",
   // server/api/request_hash.h): a resubmission must match it.
   std::string request_hash;
-  int64_t version = 0;  // row version of a shared store (PgJobStore::Update)
+  int64_t version = 0;  // row version, bumped by every write (Update)
 };
 
 struct JobQuery {
@@ -47,14 +52,16 @@ struct StoreQuotas {
   int64_t tenant_max_bytes = 0;   // stored bytes of the tenant, this job's too
 };
 
-class ClusterStore;
+// A held lease after a renewal.
+struct LeaseCheck {
+  std::string id;
+  bool held = false;              // false: expired or taken; stop the run
+  bool cancel_requested = false;  // someone asked to cancel the job
+};
 
 class JobStore {
  public:
   virtual ~JobStore() = default;
-  // Non-null when many replicas share this store (server/store/
-  // cluster_store.h): the queue and the event log then live in the store.
-  virtual ClusterStore* cluster() { return nullptr; }
   // Assigns record->seq. ALREADY_EXISTS when the id is taken. Every write
   // (Insert, InsertAdmitted, Update) stamps job.updated_unix_ms with its
   // time in the stored copy (ListJobs filters on it).
@@ -66,7 +73,9 @@ class JobStore {
   // as Insert does, returning nullopt.
   virtual StatusOr<std::optional<JobRecord>> InsertAdmitted(
       JobRecord* record, const StoreQuotas& limits) = 0;
-  // Replaces the stored record with the same id (NOT_FOUND if absent).
+  // Replaces the stored record with the same id (NOT_FOUND if absent). For
+  // a job this store instance claimed, only while its lease on that attempt
+  // holds; ABORTED otherwise.
   virtual Status Update(const JobRecord& record) = 0;
   virtual StatusOr<JobRecord> Get(const std::string& id) = 0;
   virtual StatusOr<std::vector<JobRecord>> List(const JobQuery& query) = 0;
@@ -79,6 +88,50 @@ class JobStore {
   // A SUCCEEDED job of `tenant` with this cache key, if any.
   virtual StatusOr<std::optional<JobRecord>> FindSucceeded(
       const std::string& tenant, const std::string& cache_key) = 0;
+
+  // --- The queue. Each store instance acts for one named server (replica).
+  virtual const std::string& replica() const = 0;
+  // Takes this replica's name; FAILED_PRECONDITION while a live replica
+  // (one that renewed within `lease_ms`) holds it. Jobs a previous process
+  // of this name left RUNNING lose their lease now (RequeueExpired).
+  virtual Status RegisterReplica(int64_t lease_ms) = 0;
+  virtual Status RetireReplica() = 0;
+
+  // The oldest QUEUED job, now RUNNING on this replica (attempts + 1) under
+  // a lease of `lease_ms`; nullopt when the queue is empty. Later updates of
+  // the job by this store commit only while the lease is this replica's.
+  virtual StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) = 0;
+  // Extends this replica's registration and its leases on `ids`.
+  virtual StatusOr<std::vector<LeaseCheck>> Renew(
+      const std::vector<std::string>& ids, int64_t lease_ms) = 0;
+  // For a job whose server died while running it: updates job.crashes and,
+  // at the crash limit, makes the record FAILED and returns true
+  // (QuarantineIfCrashLoop, server/jobs/quarantine.h).
+  using CrashVerdict = std::function<bool(JobRecord*)>;
+  // RUNNING jobs whose lease expired (their server died) go back to QUEUED,
+  // or stay as `quarantine` made them when it returns true. Returns the
+  // changed records.
+  virtual StatusOr<std::vector<JobRecord>> RequeueExpired(
+      const CrashVerdict& quarantine) = 0;
+  // Asks whichever replica runs `id` to cancel it at its next step.
+  virtual Status RequestCancel(const std::string& id) = 0;
+
+  // Appends events in order; the store numbers them per job (JobEvent.seq),
+  // so a job resumed by another replica continues its sequence.
+  virtual Status AppendEvents(
+      const std::vector<std::pair<std::string, pb::JobEvent>>& events) = 0;
+  virtual StatusOr<std::vector<pb::JobEvent>> Events(const std::string& id,
+                                                     int64_t after_seq,
+                                                     int limit) = 0;
+  // Blocks until something changed in the store (a write through any
+  // instance) since generation `seen`, or `timeout` passed; returns the
+  // current generation.
+  virtual int64_t WaitForChange(int64_t seen,
+                                std::chrono::milliseconds timeout) = 0;
+
+  // Whether this replica leads the metrics: it alone exports the store's
+  // job gauges, so that a sum over replicas counts each job once.
+  virtual StatusOr<bool> HoldMetricsLeadership() = 0;
 };
 
 }  // namespace mg::server

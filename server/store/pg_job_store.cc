@@ -443,14 +443,20 @@ Status PgJobStore::RegisterReplica(int64_t lease_ms) {
                     "EXCLUDED.expires_ms WHERE replicas.expires_ms < " +
                     kNowMs + " RETURNING name",
                 {{replica_}, PgInt(lease_ms)}));
-  if (rows.size() == 0) {
-    return FailedPreconditionError(
-        "replica name " + replica_ +
-        " is held by a live mgserver (it renewed its lease within the last " +
-        std::to_string(lease_ms / 1000) +
-        " s); give this one another --replica name");
+  if (rows.size() == 1) {
+    // A previous process of this name died running these.
+    return db_
+        ->Exec(
+            "UPDATE jobs SET lease_expires_ms = 0 WHERE state = $1 AND "
+            "replica = $2",
+            {State(pb::RUNNING), {replica_}})
+        .status();
   }
-  return OkStatus();
+  return FailedPreconditionError(
+      "replica name " + replica_ +
+      " is held by a live mgserver (it renewed its lease within the last " +
+      std::to_string(lease_ms / 1000) +
+      " s); give this one another --replica name");
 }
 
 Status PgJobStore::RetireReplica() {

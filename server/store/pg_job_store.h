@@ -12,21 +12,18 @@
 #include <thread>
 #include <vector>
 
-#include "server/store/cluster_store.h"
 #include "server/store/job_store.h"
 #include "server/store/pg_connection.h"
 
 namespace mg::server {
 
-class PgJobStore : public JobStore, public ClusterStore {
+class PgJobStore : public JobStore {
  public:
   // Connects to `url`, migrates the schema and starts listening for
   // changes other replicas announce.
   static StatusOr<std::unique_ptr<PgJobStore>> Open(const std::string& url,
                                                     std::string replica);
   ~PgJobStore() override;
-
-  ClusterStore* cluster() override { return this; }
 
   Status Insert(JobRecord* record) override;
   StatusOr<std::optional<JobRecord>> InsertAdmitted(

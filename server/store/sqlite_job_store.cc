@@ -3,7 +3,9 @@
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstring>
+#include <iterator>
 
 #include "server/store/quota_refusals.h"
 #include "server/util/clock.h"
@@ -13,8 +15,9 @@ namespace mg::server {
 namespace {
 
 // Queryable columns are copies of fields of the serialized record; the blobs
-// are authoritative for everything else.
-constexpr char kSchema[] = R"sql(
+// are authoritative for everything else. Version 1 is the schema of files
+// from before numbered migrations (MigrateUnversioned brings those to it).
+constexpr char kFirstSchema[] = R"sql(
 CREATE TABLE IF NOT EXISTS jobs (
   seq INTEGER PRIMARY KEY AUTOINCREMENT,
   id TEXT NOT NULL UNIQUE,
@@ -25,28 +28,55 @@ CREATE TABLE IF NOT EXISTS jobs (
   cache_key TEXT NOT NULL DEFAULT '',
   stored_bytes INTEGER NOT NULL DEFAULT 0,
   job BLOB NOT NULL,
-  raw_photos BLOB NOT NULL
+  raw_photos BLOB NOT NULL,
+  request_hash TEXT NOT NULL DEFAULT '',
+  label TEXT NOT NULL DEFAULT '',
+  updated_ms INTEGER NOT NULL DEFAULT 0
 );
 CREATE INDEX IF NOT EXISTS jobs_tenant ON jobs (tenant, seq);
 CREATE INDEX IF NOT EXISTS jobs_state ON jobs (state, seq);
 CREATE INDEX IF NOT EXISTS jobs_cache ON jobs (tenant, cache_key, state);
 DROP INDEX IF EXISTS jobs_idem;
-)sql";
-
-// Each idempotency key names one job of its tenant, decided by the index
-// at commit. Older databases may hold duplicates: the later jobs keep
-// everything but the key.
-constexpr char kUniqueKeys[] = R"sql(
-UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
-  (SELECT MIN(seq) FROM jobs WHERE idempotency_key != ''
-   GROUP BY tenant, idempotency_key);
 CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem_key ON jobs (tenant, idempotency_key)
   WHERE idempotency_key != '';
 )sql";
 
+// Each entry migrates the schema from version i + 1 to i + 2, in one
+// transaction; a server never runs on a schema newer than it knows.
+const char* const kMigrations[] = {
+    // 2: the jobs table becomes the queue (leases, cancels, the event log).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN replica TEXT NOT NULL DEFAULT '';
+ALTER TABLE jobs ADD COLUMN attempts INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN lease_expires_ms INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN event_seq INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN version INTEGER NOT NULL DEFAULT 1;
+CREATE INDEX jobs_lease ON jobs (lease_expires_ms) WHERE state = 2;
+CREATE TABLE events (
+  job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  event BLOB NOT NULL,
+  PRIMARY KEY (job_id, seq)
+);
+)sql",
+};
+constexpr int64_t kSchemaVersion =
+    1 + static_cast<int64_t>(std::size(kMigrations));
+
+// Files from before a schema version held duplicate idempotency keys: the
+// later jobs keep everything but the key.
+constexpr char kClearDuplicateKeys[] = R"sql(
+UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
+  (SELECT MIN(seq) FROM jobs WHERE idempotency_key != ''
+   GROUP BY tenant, idempotency_key);
+)sql";
+
 constexpr char kColumns[] =
     "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos, "
-    "request_hash";
+    "request_hash, version";
+
+int64_t StateArg(pb::JobState s) { return static_cast<int64_t>(s); }
 
 }  // namespace
 
@@ -96,6 +126,11 @@ class SqliteJobStore::Statement {
     return InternalError(std::string("job store: ") + sqlite3_errmsg(db_));
   }
   int64_t Int(int col) { return sqlite3_column_int64(stmt_, col); }
+  std::string Blob(int col) {
+    const void* data = sqlite3_column_blob(stmt_, col);
+    int n = sqlite3_column_bytes(stmt_, col);
+    return data ? std::string(static_cast<const char*>(data), n) : "";
+  }
   // The current row of a SELECT of kColumns.
   Status ReadRecord(JobRecord* r) {
     r->seq = Int(0);
@@ -104,6 +139,7 @@ class SqliteJobStore::Statement {
     r->cache_key = Blob(3);
     r->stored_bytes = Int(4);
     r->request_hash = Blob(7);
+    r->version = Int(8);
     if (!r->job.ParseFromString(Blob(5)) ||
         !r->raw_photos.ParseFromString(Blob(6))) {
       return DataLossError("job store: unreadable record at seq " +
@@ -113,19 +149,13 @@ class SqliteJobStore::Statement {
   }
 
  private:
-  std::string Blob(int col) {
-    const void* data = sqlite3_column_blob(stmt_, col);
-    int n = sqlite3_column_bytes(stmt_, col);
-    return data ? std::string(static_cast<const char*>(data), n) : "";
-  }
-
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
   int rc_;
 };
 
 StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
-    const std::string& path) {
+    const std::string& path, std::string replica) {
   sqlite3* db = nullptr;
   if (sqlite3_open_v2(
           path.c_str(), &db,
@@ -136,41 +166,88 @@ StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(
     return InternalError("cannot open job store " + path + ": " + msg);
   }
   sqlite3_busy_timeout(db, 5000);
-  std::unique_ptr<SqliteJobStore> store(new SqliteJobStore(db));
+  std::unique_ptr<SqliteJobStore> store(
+      new SqliteJobStore(db, std::move(replica)));
   MG_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL;"));
   MG_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=FULL;"));
-  MG_RETURN_IF_ERROR(store->Exec(kSchema));
-  MG_ASSIGN_OR_RETURN(
-      int64_t has_hash,
-      store->QueryInt("SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE "
-                      "name = 'request_hash'",
-                      {}));
-  if (has_hash == 0) {
-    MG_RETURN_IF_ERROR(store->Exec(
-        "ALTER TABLE jobs ADD COLUMN request_hash TEXT NOT NULL DEFAULT '';"));
-  }
-  // label and updated_ms (ListJobs filters) came after the first schema.
-  for (const char* column : {"label TEXT NOT NULL DEFAULT ''",
-                             "updated_ms INTEGER NOT NULL DEFAULT 0"}) {
-    const std::string name(column, std::strchr(column, ' '));
-    MG_ASSIGN_OR_RETURN(
-        int64_t present,
-        store->QueryInt(
-            "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = ?1",
-            {name}));
-    if (present == 0) {
-      MG_RETURN_IF_ERROR(
-          store->Exec(std::string("ALTER TABLE jobs ADD COLUMN ") + column));
-    }
-  }
-  MG_RETURN_IF_ERROR(store->Exec(kUniqueKeys));
-  if (int cleared = sqlite3_changes(db); cleared > 0) {
-    spdlog::warn(
-        "job store: {} job(s) shared an idempotency key with an earlier job; "
-        "their key was cleared (the jobs are kept)",
-        cleared);
+  // Deleting a job deletes its events.
+  MG_RETURN_IF_ERROR(store->Exec("PRAGMA foreign_keys=ON;"));
+  if (Status s = store->Migrate(); !s.ok()) {
+    return Status(s.code(), "job store " + path + ": " + s.message());
   }
   return store;
+}
+
+Status SqliteJobStore::Migrate() {
+  return InTransaction([this]() -> Status {
+    MG_RETURN_IF_ERROR(
+        Exec("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT "
+             "NULL);"));
+    MG_ASSIGN_OR_RETURN(
+        int64_t version,
+        QueryIntLocked("SELECT COALESCE(MAX(version), 0) FROM schema_version",
+                       {}));
+    if (version > kSchemaVersion) {
+      return FailedPreconditionError(
+          "schema is version " + std::to_string(version) +
+          ", newer than this mgserver knows (" +
+          std::to_string(kSchemaVersion) + "); upgrade mgserver");
+    }
+    if (version == 0) {
+      MG_RETURN_IF_ERROR(MigrateUnversioned());
+      version = 1;
+    }
+    for (; version < kSchemaVersion; ++version) {
+      MG_RETURN_IF_ERROR(Exec(kMigrations[version - 1]));
+      spdlog::info("job store: schema migrated to version {}", version + 1);
+    }
+    MG_RETURN_IF_ERROR(Exec("DELETE FROM schema_version;"));
+    return Exec("INSERT INTO schema_version VALUES (" +
+                std::to_string(kSchemaVersion) + ");");
+  });
+}
+
+Status SqliteJobStore::MigrateUnversioned() {
+  MG_ASSIGN_OR_RETURN(int64_t existing,
+                      QueryIntLocked("SELECT COUNT(*) FROM sqlite_master WHERE "
+                                     "type = 'table' AND name = 'jobs'",
+                                     {}));
+  if (existing > 0) {
+    // request_hash, label and updated_ms came after the first jobs table.
+    for (const char* column : {"request_hash TEXT NOT NULL DEFAULT ''",
+                               "label TEXT NOT NULL DEFAULT ''",
+                               "updated_ms INTEGER NOT NULL DEFAULT 0"}) {
+      const std::string name(column, std::strchr(column, ' '));
+      MG_ASSIGN_OR_RETURN(int64_t present,
+                          QueryIntLocked("SELECT COUNT(*) FROM "
+                                         "pragma_table_info('jobs') WHERE "
+                                         "name = ?1",
+                                         {name}));
+      if (present == 0) {
+        MG_RETURN_IF_ERROR(
+            Exec(std::string("ALTER TABLE jobs ADD COLUMN ") + column));
+      }
+    }
+    MG_RETURN_IF_ERROR(Exec(kClearDuplicateKeys));
+    if (int cleared = sqlite3_changes(db_); cleared > 0) {
+      spdlog::warn(
+          "job store: {} job(s) shared an idempotency key with an earlier "
+          "job; their key was cleared (the jobs are kept)",
+          cleared);
+    }
+  }
+  return Exec(kFirstSchema);
+}
+
+Status SqliteJobStore::InTransaction(const std::function<Status()>& body) {
+  MG_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE;"));
+  Status s = body();
+  if (s.ok()) s = Exec("COMMIT;");
+  if (!s.ok()) {
+    (void)Exec("ROLLBACK;");
+    return s;
+  }
+  return OkStatus();
 }
 
 SqliteJobStore::~SqliteJobStore() { sqlite3_close(db_); }
@@ -186,8 +263,12 @@ Status SqliteJobStore::Exec(const std::string& sql) {
 }
 
 Status SqliteJobStore::Insert(JobRecord* record) {
-  std::lock_guard<std::mutex> lock(mu_);
-  return InsertLocked(record);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    MG_RETURN_IF_ERROR(InsertLocked(record));
+  }
+  Announce();
+  return OkStatus();
 }
 
 Status SqliteJobStore::InsertLocked(JobRecord* record) {
@@ -217,20 +298,17 @@ Status SqliteJobStore::InsertLocked(JobRecord* record) {
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::InsertAdmitted(
     JobRecord* record, const StoreQuotas& limits) {
-  std::lock_guard<std::mutex> lock(mu_);
-  // IMMEDIATE: the write lock is taken before the counts are read, so no
-  // other connection to the file can insert in between.
-  MG_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE;"));
-  StatusOr<std::optional<JobRecord>> result = AdmitLocked(record, limits);
-  if (result.ok() && !result->has_value()) {
-    if (Status s = Exec("COMMIT;"); !s.ok()) {
-      Exec("ROLLBACK;");
-      return s;
-    }
-  } else {
-    Exec("ROLLBACK;");
+  std::optional<JobRecord> holder;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
+      MG_ASSIGN_OR_RETURN(holder, AdmitLocked(record, limits));
+      // The key's holder: nothing was written.
+      return OkStatus();
+    }));
   }
-  return result;
+  if (!holder) Announce();
+  return holder;
 }
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
@@ -280,25 +358,69 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
   return std::optional<JobRecord>();
 }
 
-Status SqliteJobStore::Update(const JobRecord& record) {
-  std::lock_guard<std::mutex> lock(mu_);
-  pb::Job job = record.job;
+StatusOr<int64_t> SqliteJobStore::WriteRowLocked(
+    const JobRecord& r, const std::string& condition,
+    const std::vector<Arg>& extra) {
+  const bool running = r.job.state() == pb::RUNNING;
+  pb::Job job = r.job;
   job.set_updated_unix_ms(NowUnixMs());
   Statement st(db_,
-               "UPDATE jobs SET state = ?2, finished_ms = ?3, cache_key = ?4, "
-               "stored_bytes = ?5, job = ?6, updated_ms = ?7 WHERE id = ?1");
+               std::string("UPDATE jobs SET state = ?2, finished_ms = ?3, "
+                           "cache_key = ?4, stored_bytes = ?5, replica = ?6, "
+                           "attempts = ?7, job = ?8, updated_ms = ?9, "
+                           "version = version + 1") +
+                   (running ? "" : ", lease_expires_ms = 0") +
+                   " WHERE id = ?1 AND " + condition);
   MG_RETURN_IF_ERROR(st.status());
   st.BindText(1, job.id());
-  st.Bind(2, static_cast<int64_t>(job.state()));
+  st.Bind(2, StateArg(job.state()));
   st.Bind(3, job.finished_unix_ms());
-  st.BindText(4, record.cache_key);
-  st.Bind(5, record.stored_bytes);
-  st.BindBlob(6, job.SerializeAsString());
-  st.Bind(7, job.updated_unix_ms());
-  MG_RETURN_IF_ERROR(st.StepDone());
-  if (sqlite3_changes(db_) == 0) {
-    return NotFoundError("job " + record.job.id() + " not found");
+  st.BindText(4, r.cache_key);
+  st.Bind(5, r.stored_bytes);
+  st.BindText(6, running ? job.replica() : "");
+  st.Bind(7, job.attempts());
+  st.BindBlob(8, job.SerializeAsString());
+  st.Bind(9, job.updated_unix_ms());
+  for (size_t i = 0; i < extra.size(); ++i) {
+    const int index = static_cast<int>(10 + i);
+    if (const auto* v = std::get_if<int64_t>(&extra[i])) {
+      st.Bind(index, *v);
+    } else {
+      st.BindText(index, std::get<std::string>(extra[i]));
+    }
   }
+  MG_RETURN_IF_ERROR(st.StepDone());
+  return sqlite3_changes(db_);
+}
+
+Status SqliteJobStore::Update(const JobRecord& r) {
+  const std::string& id = r.job.id();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto held = held_.find(id);
+    int64_t changed = 0;
+    if (held != held_.end()) {
+      // A run's commit: only while this instance still holds that attempt.
+      MG_ASSIGN_OR_RETURN(
+          changed,
+          WriteRowLocked(r, "state = ?10 AND replica = ?11 AND attempts = ?12",
+                         {StateArg(pb::RUNNING), replica_,
+                          static_cast<int64_t>(held->second)}));
+      if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
+    } else {
+      MG_ASSIGN_OR_RETURN(changed, WriteRowLocked(r, "1", {}));
+    }
+    if (changed == 0) {
+      MG_ASSIGN_OR_RETURN(
+          int64_t exists,
+          QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE id = ?1", {id}));
+      if (exists == 0) return NotFoundError("job " + id + " not found");
+      return AbortedError("job " + id +
+                          ": this store's lease on it is gone (another "
+                          "replica took it over)");
+    }
+  }
+  Announce();
   return OkStatus();
 }
 
@@ -395,10 +517,15 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
 }
 
 Status SqliteJobStore::Delete(const std::string& id) {
-  std::lock_guard<std::mutex> lock(mu_);
-  Statement st(db_, "DELETE FROM jobs WHERE id = ?1", {id});
-  MG_RETURN_IF_ERROR(st.status());
-  return st.StepDone();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    held_.erase(id);
+    Statement st(db_, "DELETE FROM jobs WHERE id = ?1", {id});
+    MG_RETURN_IF_ERROR(st.status());
+    MG_RETURN_IF_ERROR(st.StepDone());
+  }
+  Announce();
+  return OkStatus();
 }
 
 StatusOr<std::map<pb::JobState, int64_t>> SqliteJobStore::CountByState(
@@ -436,6 +563,230 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::FindSucceeded(
                         " FROM jobs WHERE tenant = ?1 AND cache_key = ?2 AND "
                         "state = ?3 ORDER BY seq DESC LIMIT 1",
                     {tenant, cache_key, static_cast<int64_t>(pb::SUCCEEDED)});
+}
+
+Status SqliteJobStore::RegisterReplica(int64_t /*lease_ms*/) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    Statement st(db_,
+                 "UPDATE jobs SET lease_expires_ms = 0 WHERE state = ?1 AND "
+                 "replica = ?2",
+                 {StateArg(pb::RUNNING), replica_});
+    MG_RETURN_IF_ERROR(st.status());
+    MG_RETURN_IF_ERROR(st.StepDone());
+  }
+  Announce();
+  return OkStatus();
+}
+
+StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
+  std::optional<JobRecord> claimed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
+      const int64_t now = NowUnixMs();
+      MG_ASSIGN_OR_RETURN(
+          std::vector<JobRecord> rows,
+          QueryLocked(std::string("UPDATE jobs SET state = ?1, replica = ?2, "
+                                  "lease_expires_ms = ?3, updated_ms = ?4, "
+                                  "version = version + 1 WHERE seq = (SELECT "
+                                  "seq FROM jobs WHERE state = ?5 ORDER BY "
+                                  "seq LIMIT 1) RETURNING ") +
+                          kColumns,
+                      {StateArg(pb::RUNNING), replica_, now + lease_ms, now,
+                       StateArg(pb::QUEUED)}));
+      if (rows.empty()) return OkStatus();
+      JobRecord& r = rows.front();
+      // The blob follows the columns the claim set.
+      r.job.set_state(pb::RUNNING);
+      r.job.set_replica(replica_);
+      r.job.set_attempts(r.job.attempts() + 1);
+      r.job.set_started_unix_ms(now);
+      r.job.set_updated_unix_ms(now);
+      Statement st(db_,
+                   "UPDATE jobs SET attempts = ?2, job = ?3 WHERE id = ?1");
+      MG_RETURN_IF_ERROR(st.status());
+      st.BindText(1, r.job.id());
+      st.Bind(2, r.job.attempts());
+      st.BindBlob(3, r.job.SerializeAsString());
+      MG_RETURN_IF_ERROR(st.StepDone());
+      claimed = std::move(r);
+      return OkStatus();
+    }));
+    if (claimed) held_[claimed->job.id()] = claimed->job.attempts();
+  }
+  if (claimed) Announce();
+  return claimed;
+}
+
+StatusOr<std::vector<LeaseCheck>> SqliteJobStore::Renew(
+    const std::vector<std::string>& ids, int64_t lease_ms) {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<LeaseCheck> out;
+  MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
+    out.clear();
+    for (const std::string& id : ids) {
+      LeaseCheck check;
+      check.id = id;
+      if (auto held = held_.find(id); held != held_.end()) {
+        Statement st(db_,
+                     "UPDATE jobs SET lease_expires_ms = ?2 WHERE id = ?1 AND "
+                     "state = ?3 AND replica = ?4 AND attempts = ?5 RETURNING "
+                     "cancel_requested",
+                     {id, NowUnixMs() + lease_ms, StateArg(pb::RUNNING),
+                      replica_, static_cast<int64_t>(held->second)});
+        MG_RETURN_IF_ERROR(st.status());
+        const int rc = st.Step();
+        check.held = rc == SQLITE_ROW;
+        check.cancel_requested = check.held && st.Int(0) != 0;
+        if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+          return InternalError(std::string("job store: renewing ") + id + ": " +
+                               sqlite3_errmsg(db_));
+        }
+      }
+      out.push_back(check);
+    }
+    return OkStatus();
+  }));
+  for (const LeaseCheck& c : out) {
+    if (!c.held) held_.erase(c.id);
+  }
+  return out;
+}
+
+StatusOr<std::vector<JobRecord>> SqliteJobStore::RequeueExpired(
+    const CrashVerdict& quarantine) {
+  std::vector<JobRecord> changed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
+      MG_ASSIGN_OR_RETURN(
+          changed,
+          QueryLocked(std::string("SELECT ") + kColumns +
+                          " FROM jobs WHERE state = ?1 AND lease_expires_ms < "
+                          "?2 ORDER BY seq",
+                      {StateArg(pb::RUNNING), NowUnixMs()}));
+      for (JobRecord& r : changed) {
+        r.job.clear_replica();
+        if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
+        MG_RETURN_IF_ERROR(WriteRowLocked(r, "1", {}).status());
+        r.version += 1;
+        held_.erase(r.job.id());
+      }
+      return OkStatus();
+    }));
+  }
+  if (!changed.empty()) Announce();
+  return changed;
+}
+
+Status SqliteJobStore::RequestCancel(const std::string& id) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    Statement st(db_, "UPDATE jobs SET cancel_requested = 1 WHERE id = ?1",
+                 {id});
+    MG_RETURN_IF_ERROR(st.status());
+    MG_RETURN_IF_ERROR(st.StepDone());
+  }
+  Announce();
+  return OkStatus();
+}
+
+Status SqliteJobStore::AppendEvents(
+    const std::vector<std::pair<std::string, pb::JobEvent>>& events) {
+  if (events.empty()) return OkStatus();
+  std::map<std::string, std::vector<pb::JobEvent>> by_job;
+  for (const auto& [id, e] : events) by_job[id].push_back(e);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
+      for (auto& [id, list] : by_job) {
+        // The job row's counter numbers its events, whoever writes them.
+        const auto n = static_cast<int64_t>(list.size());
+        Statement bump(db_,
+                       "UPDATE jobs SET event_seq = event_seq + ?2 WHERE id = "
+                       "?1 RETURNING event_seq",
+                       {id, n});
+        MG_RETURN_IF_ERROR(bump.status());
+        if (bump.Step() != SQLITE_ROW) continue;  // deleted meanwhile
+        int64_t seq = bump.Int(0) - n;
+        for (pb::JobEvent& e : list) {
+          e.set_seq(++seq);
+          Statement insert(db_,
+                           "INSERT INTO events (job_id, seq, event) VALUES "
+                           "(?1, ?2, ?3)");
+          MG_RETURN_IF_ERROR(insert.status());
+          insert.BindText(1, id);
+          insert.Bind(2, seq);
+          insert.BindBlob(3, e.SerializeAsString());
+          MG_RETURN_IF_ERROR(insert.StepDone());
+        }
+      }
+      return OkStatus();
+    }));
+  }
+  Announce();
+  return OkStatus();
+}
+
+StatusOr<std::vector<pb::JobEvent>> SqliteJobStore::Events(
+    const std::string& id, int64_t after_seq, int limit) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_,
+               "SELECT seq, event FROM events WHERE job_id = ?1 AND seq > ?2 "
+               "ORDER BY seq LIMIT ?3",
+               {id, after_seq, static_cast<int64_t>(limit)});
+  MG_RETURN_IF_ERROR(st.status());
+  std::vector<pb::JobEvent> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    pb::JobEvent& e = out.emplace_back();
+    if (!e.ParseFromString(st.Blob(1))) {
+      return DataLossError("job store: unreadable event " +
+                           std::to_string(st.Int(0)) + " of job " + id);
+    }
+    e.set_seq(st.Int(0));
+  }
+  if (rc != SQLITE_DONE) {
+    return InternalError("job store: reading events of " + id + ": " +
+                         sqlite3_errmsg(db_));
+  }
+  return out;
+}
+
+void SqliteJobStore::Announce() {
+  {
+    std::lock_guard<std::mutex> lock(change_mu_);
+    ++generation_;
+  }
+  change_cv_.notify_all();
+}
+
+void SqliteJobStore::NoticeOtherWriters() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    StatusOr<int64_t> read = QueryIntLocked("PRAGMA data_version", {});
+    if (!read.ok() || *read == data_version_) return;
+    const bool first = data_version_ < 0;
+    data_version_ = *read;
+    if (first) return;
+  }
+  Announce();
+}
+
+int64_t SqliteJobStore::WaitForChange(int64_t seen,
+                                      std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    NoticeOtherWriters();
+    std::unique_lock<std::mutex> lock(change_mu_);
+    const auto now = std::chrono::steady_clock::now();
+    if (generation_ != seen || now >= deadline) return generation_;
+    change_cv_.wait_for(lock,
+                        std::min<std::chrono::steady_clock::duration>(
+                            deadline - now, kOtherWritersPoll),
+                        [&] { return generation_ != seen; });
+  }
 }
 
 }  // namespace mg::server

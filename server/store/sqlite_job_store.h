@@ -1,7 +1,13 @@
 // JobStore on an SQLite file in WAL mode with synchronous=FULL: a committed
-// transition survives kill -9 and power loss.
+// transition survives kill -9 and power loss. The jobs table is the queue,
+// as on PostgreSQL (pg_job_store.h); the schema moves by numbered
+// migrations, and a file written before they existed is migrated in place.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -17,8 +23,11 @@ namespace mg::server {
 
 class SqliteJobStore : public JobStore {
  public:
+  // `replica` names this instance's claims. One server uses the file at a
+  // time (DATA's lock, server/app/data_dir_lock.h); instances in one
+  // process may share it.
   static StatusOr<std::unique_ptr<SqliteJobStore>> Open(
-      const std::string& path);
+      const std::string& path, std::string replica = "embedded");
   ~SqliteJobStore() override;
 
   Status Insert(JobRecord* record) override;
@@ -36,14 +45,44 @@ class SqliteJobStore : public JobStore {
   StatusOr<std::optional<JobRecord>> FindSucceeded(
       const std::string& tenant, const std::string& cache_key) override;
 
+  const std::string& replica() const override { return replica_; }
+  // The file's lock already excludes a second server: registering takes
+  // the name and ends the leases of a previous process at once.
+  Status RegisterReplica(int64_t lease_ms) override;
+  Status RetireReplica() override { return OkStatus(); }
+  StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) override;
+  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<std::string>& ids,
+                                          int64_t lease_ms) override;
+  StatusOr<std::vector<JobRecord>> RequeueExpired(
+      const CrashVerdict& quarantine) override;
+  Status RequestCancel(const std::string& id) override;
+  Status AppendEvents(
+      const std::vector<std::pair<std::string, pb::JobEvent>>& events) override;
+  StatusOr<std::vector<pb::JobEvent>> Events(const std::string& id,
+                                             int64_t after_seq,
+                                             int limit) override;
+  // Wakes on this instance's writes at once and on other connections'
+  // commits (PRAGMA data_version) within kOtherWritersPoll.
+  int64_t WaitForChange(int64_t seen,
+                        std::chrono::milliseconds timeout) override;
+  StatusOr<bool> HoldMetricsLeadership() override { return true; }
+
  private:
   // A prepared statement, defined in the .cc; nested so that it may bind Args.
   class Statement;
   using Arg = std::variant<int64_t, std::string>;
+  static constexpr auto kOtherWritersPoll = std::chrono::milliseconds(100);
 
-  explicit SqliteJobStore(sqlite3* db) : db_(db) {}
+  SqliteJobStore(sqlite3* db, std::string replica)
+      : replica_(std::move(replica)), db_(db) {}
   Status Exec(const std::string& sql);
-  // The *Locked calls expect mu_ held (InsertAdmitted's transaction).
+  Status Migrate();
+  Status MigrateUnversioned();  // a file from before schema_version
+  // Runs `body` in BEGIN IMMEDIATE ... COMMIT (mu_ held by the caller);
+  // rolls back when it fails. IMMEDIATE takes the write lock first, so what the
+  // body reads stays true until it commits.
+  Status InTransaction(const std::function<Status()>& body);
+  // The *Locked calls expect mu_ held.
   Status InsertLocked(JobRecord* record);
   StatusOr<std::optional<JobRecord>> AdmitLocked(JobRecord* record,
                                                  const StoreQuotas& limits);
@@ -51,6 +90,11 @@ class SqliteJobStore : public JobStore {
                                                const std::vector<Arg>& args);
   StatusOr<int64_t> QueryIntLocked(const std::string& sql,
                                    const std::vector<Arg>& args);
+  // Writes the record's columns where `condition` holds (after `id = ?1`;
+  // `extra` binds from ?10 on); returns the rows changed.
+  StatusOr<int64_t> WriteRowLocked(const JobRecord& r,
+                                   const std::string& condition,
+                                   const std::vector<Arg>& extra);
   // Runs a SELECT of the record columns; `args` bind to ?1, ?2, ...
   StatusOr<std::vector<JobRecord>> Query(const std::string& sql,
                                          const std::vector<Arg>& args);
@@ -59,9 +103,19 @@ class SqliteJobStore : public JobStore {
                                                 const std::vector<Arg>& args);
   StatusOr<int64_t> QueryInt(const std::string& sql,
                              const std::vector<Arg>& args);
+  void Announce();            // bumps the generation: waiters re-read
+  void NoticeOtherWriters();  // Announce when another connection committed
 
-  std::mutex mu_;
+  const std::string replica_;
+  std::mutex mu_;  // guards db_, held_ and data_version_
   sqlite3* db_;
+  // Jobs this instance claimed and still leases: id -> attempt.
+  std::map<std::string, int> held_;
+  int64_t data_version_ = -1;
+
+  std::mutex change_mu_;
+  std::condition_variable change_cv_;
+  int64_t generation_ = 0;
 };
 
 }  // namespace mg::server

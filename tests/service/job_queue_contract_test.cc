@@ -1,6 +1,7 @@
-// The shared store's claims, leases and event log (server/store/
-// cluster_store.h) on a throw-away PostgreSQL, with two store instances
-// standing for two replicas.
+// The job queue (claims, leases, cancels, the event log of
+// server/store/job_store.h) on both stores, with two store instances on one
+// database standing for two replicas: the SQLite file opened twice, and a
+// throw-away PostgreSQL.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/pg_job_store.h"
+#include "server/store/sqlite_job_store.h"
 #include "tests/service/harness.h"
 #include "tests/service/postgres_server.h"
 
@@ -18,34 +20,46 @@ namespace mg::testing {
 namespace {
 
 using server::JobRecord;
-using server::PgJobStore;
+using server::JobStore;
 
 constexpr int64_t kLeaseMs = 60'000;
 
-class PgClusterStore : public ::testing::Test {
+class JobQueueContract : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
-    MG_REQUIRE_POSTGRES(pg_);
-    url_ = pg_->NewDatabase();
+    root_ = MakeTempDir("mg-queue-");
+    if (GetParam() == "postgresql") {
+      MG_REQUIRE_POSTGRES(pg_);
+      url_ = pg_->NewDatabase();
+    }
     a_ = OpenStore("replica-a");
     b_ = OpenStore("replica-b");
     ASSERT_TRUE(a_ && b_);
-    marks_ = MakeTempDir("mg-pg-marks-");
   }
-  void TearDown() override { std::filesystem::remove_all(marks_); }
+  void TearDown() override {
+    a_.reset();
+    b_.reset();
+    pg_.reset();
+    std::filesystem::remove_all(root_);
+  }
   std::string MarkPath(const std::string& id) const {
-    return marks_ + "/" + id;
+    return root_ + "/mark-" + id;
   }
   // The scheduler's verdict (Scheduler::QuarantineIfCrashed) on marks kept
-  // in marks_/<id>.
-  server::ClusterStore::CrashVerdict Verdict(int max_crashes) const {
+  // in root_/mark-<id>.
+  JobStore::CrashVerdict Verdict(int max_crashes) const {
     return [this, max_crashes](JobRecord* r) {
       return server::QuarantineIfCrashLoop(r, MarkPath(r->job.id()),
                                            max_crashes, 1000);
     };
   }
-  std::unique_ptr<PgJobStore> OpenStore(const std::string& replica) {
-    auto s = PgJobStore::Open(url_, replica);
+  std::unique_ptr<JobStore> OpenStore(const std::string& replica) {
+    if (GetParam() == "sqlite") {
+      auto s = server::SqliteJobStore::Open(root_ + "/jobs.db", replica);
+      EXPECT_TRUE(s.ok()) << s.status().ToString();
+      return s.ok() ? std::move(s).value() : nullptr;
+    }
+    auto s = server::PgJobStore::Open(url_, replica);
     EXPECT_TRUE(s.ok()) << s.status().ToString();
     return s.ok() ? std::move(s).value() : nullptr;
   }
@@ -57,31 +71,39 @@ class PgClusterStore : public ::testing::Test {
     ASSERT_TRUE(a_->Insert(&r).ok());
   }
 
+  std::string root_;
   std::unique_ptr<PostgresServer> pg_;
-  std::string url_, marks_;
-  std::unique_ptr<PgJobStore> a_, b_;
+  std::string url_;
+  std::unique_ptr<JobStore> a_, b_;
 };
 
-TEST_F(PgClusterStore, ReopeningKeepsTheSchemaVersion) {
+TEST_P(JobQueueContract, ReopeningKeepsTheSchemaVersion) {
   a_.reset();
-  a_ = OpenStore("replica-a");  // finds version 1: migrates nothing
+  a_ = OpenStore("replica-a");  // finds the current version: migrates nothing
   ASSERT_TRUE(a_);
   Queue("x");
   EXPECT_TRUE(b_->Get("x").ok());
 }
 
-TEST_F(PgClusterStore, ALiveReplicaNameIsRefused) {
+TEST_P(JobQueueContract, ARestartedReplicaTakesItsDeadRunsBackAtOnce) {
+  Queue("j");
   ASSERT_TRUE(a_->RegisterReplica(kLeaseMs).ok());
-  auto twin = OpenStore("replica-a");
-  ASSERT_TRUE(twin);
-  Status s = twin->RegisterReplica(kLeaseMs);
-  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(s.message().find("replica-a"), std::string::npos) << s.message();
+  ASSERT_TRUE(a_->Claim(kLeaseMs)->has_value());
+  // The process dies; its registration ends (on PostgreSQL by expiring,
+  // here by retiring it) long before the job's lease would.
   ASSERT_TRUE(a_->RetireReplica().ok());
-  EXPECT_TRUE(twin->RegisterReplica(kLeaseMs).ok());
+  a_.reset();
+  a_ = OpenStore("replica-a");
+  ASSERT_TRUE(a_);
+  ASSERT_TRUE(a_->RegisterReplica(kLeaseMs).ok());
+  auto requeued = a_->RequeueExpired(Verdict(/*max_crashes=*/3));
+  ASSERT_TRUE(requeued.ok()) << requeued.status().ToString();
+  ASSERT_EQ(requeued->size(), 1u);
+  EXPECT_EQ((*requeued)[0].job.state(), pb::QUEUED);
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::QUEUED);
 }
 
-TEST_F(PgClusterStore, ClaimsTheOldestQueuedJobOnce) {
+TEST_P(JobQueueContract, ClaimsTheOldestQueuedJobOnce) {
   Queue("first");
   Queue("second");
   auto got = a_->Claim(kLeaseMs);
@@ -99,13 +121,13 @@ TEST_F(PgClusterStore, ClaimsTheOldestQueuedJobOnce) {
   EXPECT_EQ(b_->Get("first")->job.replica(), "replica-a");
 }
 
-TEST_F(PgClusterStore, ConcurrentClaimsNeverShareAJob) {
+TEST_P(JobQueueContract, ConcurrentClaimsNeverShareAJob) {
   constexpr int kJobs = 60;
   for (int i = 0; i < kJobs; ++i) Queue("job" + std::to_string(i));
   std::mutex mu;
   std::multiset<std::string> claimed;
   std::vector<std::thread> threads;
-  for (PgJobStore* store : {a_.get(), b_.get()}) {
+  for (JobStore* store : {a_.get(), b_.get()}) {
     threads.emplace_back([&, store] {
       while (true) {
         auto got = store->Claim(kLeaseMs);
@@ -122,7 +144,7 @@ TEST_F(PgClusterStore, ConcurrentClaimsNeverShareAJob) {
             static_cast<size_t>(kJobs));
 }
 
-TEST_F(PgClusterStore, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
+TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   Queue("j");
   auto got = a_->Claim(/*lease_ms=*/1);
   ASSERT_TRUE(got.ok() && got->has_value());
@@ -149,10 +171,10 @@ TEST_F(PgClusterStore, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
 }
 
-TEST_F(PgClusterStore, CrashesAcrossReplicasQuarantineAtTheLimit) {
+TEST_P(JobQueueContract, CrashesAcrossReplicasQuarantineAtTheLimit) {
   Queue("poison");
   for (int crash = 1; crash <= 2; ++crash) {
-    PgJobStore* runner = crash % 2 ? a_.get() : b_.get();
+    JobStore* runner = crash % 2 ? a_.get() : b_.get();
     ASSERT_TRUE(runner->Claim(1)->has_value());
     // Each run starts where the last one got and dies before its next mark.
     ASSERT_TRUE(server::BeginRun(MarkPath("poison")).ok());
@@ -172,7 +194,7 @@ TEST_F(PgClusterStore, CrashesAcrossReplicasQuarantineAtTheLimit) {
   EXPECT_FALSE(b_->Claim(kLeaseMs)->has_value()) << "quarantined job ran";
 }
 
-TEST_F(PgClusterStore, ARunThatAdvancedIsNoCrash) {
+TEST_P(JobQueueContract, ARunThatAdvancedIsNoCrash) {
   Queue("slow");
   const std::string mark = MarkPath("slow");
   // Two earlier deaths without progress: one more would quarantine it.
@@ -200,7 +222,7 @@ TEST_F(PgClusterStore, ARunThatAdvancedIsNoCrash) {
   EXPECT_TRUE(b_->Claim(kLeaseMs)->has_value());
 }
 
-TEST_F(PgClusterStore, ADrainHandBackIsNoCrash) {
+TEST_P(JobQueueContract, ADrainHandBackIsNoCrash) {
   Queue("j");
   JobRecord r = **a_->Claim(kLeaseMs);
   r.job.set_state(pb::QUEUED);
@@ -211,7 +233,7 @@ TEST_F(PgClusterStore, ADrainHandBackIsNoCrash) {
   EXPECT_EQ((*again)->job.replica(), "replica-b");
 }
 
-TEST_F(PgClusterStore, CancelRequestsReachTheLeaseHolder) {
+TEST_P(JobQueueContract, CancelRequestsReachTheLeaseHolder) {
   Queue("j");
   ASSERT_TRUE(a_->Claim(kLeaseMs)->has_value());
   int64_t seen = a_->WaitForChange(-1, std::chrono::milliseconds(0));
@@ -225,7 +247,7 @@ TEST_F(PgClusterStore, CancelRequestsReachTheLeaseHolder) {
   EXPECT_TRUE((*checks)[0].cancel_requested);
 }
 
-TEST_F(PgClusterStore, EventSequencesContinueAcrossReplicas) {
+TEST_P(JobQueueContract, EventSequencesContinueAcrossReplicas) {
   Queue("j");
   pb::JobEvent e;
   e.set_kind(pb::PROGRESS);
@@ -241,6 +263,70 @@ TEST_F(PgClusterStore, EventSequencesContinueAcrossReplicas) {
   auto after = b_->Events("j", 2, 100);
   ASSERT_EQ(after->size(), 1u);
   EXPECT_EQ((*after)[0].seq(), 3);
+}
+
+TEST_P(JobQueueContract, EventsOfADeletedJobGoWithIt) {
+  Queue("j");
+  pb::JobEvent e;
+  e.set_kind(pb::STATE);
+  e.set_state(pb::QUEUED);
+  ASSERT_TRUE(a_->AppendEvents({{"j", e}, {"ghost", e}}).ok());
+  ASSERT_EQ(a_->Events("j", 0, 10)->size(), 1u);
+  EXPECT_TRUE(a_->Events("ghost", 0, 10)->empty());
+  ASSERT_TRUE(b_->Delete("j").ok());
+  Queue("j");  // a new job of the same id starts its own sequence
+  auto events = a_->Events("j", 0, 10);
+  ASSERT_TRUE(events.ok());
+  EXPECT_TRUE(events->empty());
+}
+
+TEST_P(JobQueueContract, AWriteWakesTheOtherInstancesWaiters) {
+  const int64_t seen = a_->WaitForChange(-1, std::chrono::milliseconds(0));
+  Queue("j");  // through a_
+  const int64_t own = a_->WaitForChange(seen, std::chrono::seconds(5));
+  EXPECT_NE(own, seen) << "no wake-up for its own write";
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread writer([this] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ASSERT_TRUE(b_->RequestCancel("j").ok());
+  });
+  const int64_t after = a_->WaitForChange(own, std::chrono::seconds(20));
+  writer.join();
+  EXPECT_NE(after, own) << "no wake-up for another instance's write";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+}
+
+INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,
+                         ::testing::Values("sqlite", "postgresql"));
+
+// PostgreSQL alone: the embedded store's file lock already excludes a
+// second server (SqliteJobStore::RegisterReplica).
+class PgReplicaNames : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    MG_REQUIRE_POSTGRES(pg_);
+    url_ = pg_->NewDatabase();
+  }
+  std::unique_ptr<server::PgJobStore> OpenStore(const std::string& replica) {
+    auto s = server::PgJobStore::Open(url_, replica);
+    EXPECT_TRUE(s.ok()) << s.status().ToString();
+    return s.ok() ? std::move(s).value() : nullptr;
+  }
+  std::unique_ptr<PostgresServer> pg_;
+  std::string url_;
+};
+
+TEST_F(PgReplicaNames, ALiveReplicaNameIsRefused) {
+  auto a = OpenStore("replica-a");
+  ASSERT_TRUE(a);
+  ASSERT_TRUE(a->RegisterReplica(kLeaseMs).ok());
+  auto twin = OpenStore("replica-a");
+  ASSERT_TRUE(twin);
+  Status s = twin->RegisterReplica(kLeaseMs);
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("replica-a"), std::string::npos) << s.message();
+  ASSERT_TRUE(a->RetireReplica().ok());
+  EXPECT_TRUE(twin->RegisterReplica(kLeaseMs).ok());
 }
 
 }  // namespace
