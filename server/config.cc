@@ -119,6 +119,10 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "limit-time-budget", c.limit_time_budget_s,
       "cap on options.time_budget_s in seconds (0: none)")
       ->check(CLI::NonNegativeNumber);
+  Add(app, "default-time-budget", c.default_time_budget_s,
+      "wall time in seconds of a job whose options.time_budget_s is 0 "
+      "(0: --limit-time-budget)")
+      ->check(CLI::NonNegativeNumber);
   app.set_version_flag("--version", c.version);
   try {
     app.parse(argc, argv);

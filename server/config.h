@@ -56,6 +56,7 @@ struct ServerConfig {
   int limit_iterations = 1000000;      // 0: no cap
   int limit_resolution = 4096;         // 0: no cap
   double limit_time_budget_s = 86400;  // 0: no cap
+  double default_time_budget_s = 0;    // time_budget_s = 0 jobs; 0: the cap
   std::string version = kVersion;
 };
 

@@ -93,7 +93,18 @@ AdmissionLimits AdmissionLimitsFor(const ServerConfig& c) {
   limits.limit_iterations = c.limit_iterations;
   limits.limit_resolution = c.limit_resolution;
   limits.limit_time_budget_s = c.limit_time_budget_s;
+  limits.default_time_budget_s = c.default_time_budget_s;
   return limits;
+}
+
+double EffectiveTimeBudget(const pb::JobOptions& options,
+                           const AdmissionLimits& limits) {
+  const double asked = options.time_budget_s() > 0
+                           ? options.time_budget_s()
+                           : limits.default_time_budget_s;
+  const double cap = limits.limit_time_budget_s;
+  if (cap > 0 && (asked <= 0 || asked > cap)) return cap;
+  return asked;
 }
 
 CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir) {

@@ -22,6 +22,8 @@ struct AdmissionLimits {
   int limit_iterations = 0;        // main, max and refine steps; 0: no cap
   int limit_resolution = 0;        // working and refine sides; 0: no cap
   double limit_time_budget_s = 0;  // options.time_budget_s; 0: no cap
+  // What a job asking no time budget (0) runs under; 0: the cap.
+  double default_time_budget_s = 0;
 };
 
 // The limits of `config` (its --max-job-memory is set by then).
@@ -46,6 +48,12 @@ CostEstimate EstimateJobCost(const pb::JobOptions& options,
 // the job would need against `limits.max_job_memory`.
 Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
              const Model* model, const AdmissionLimits& limits);
+
+// The wall time a job runs under: options.time_budget_s, or the default
+// when it asks none (0); never more than the cap, so that 0 cannot slip
+// past it. 0 only when there is neither default nor cap.
+double EffectiveTimeBudget(const pb::JobOptions& options,
+                           const AdmissionLimits& limits);
 
 // The default --max-job-memory: a safe share of the least of the cgroup's
 // memory limit, the address space left under RLIMIT_AS and physical RAM

@@ -16,14 +16,26 @@
 #include "server/jobs/job_progress.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
+#include "server/store/quotas.h"
 #include "server/util/clock.h"
-#include "server/store/quota_refusals.h"
 #include "server/util/error_reason.h"
 #include "server/util/files.h"
 
 namespace mg::server {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+StoreQuotas QuotasOf(const ServerConfig& config) {
+  StoreQuotas quotas;
+  quotas.queue_limit = config.queue_limit;
+  quotas.tenant_max_active = config.tenant_max_queued;
+  quotas.tenant_max_bytes = config.tenant_max_bytes;
+  return quotas;
+}
+
+}  // namespace
 
 Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
                      ServiceMetrics* metrics, EtaEstimator* eta,
@@ -34,21 +46,18 @@ Scheduler::Scheduler(const ServerConfig& config, JobStore* store, EventHub* hub,
       metrics_(metrics),
       eta_(eta),
       runner_(runner),
-      model_fingerprint_(std::move(model_fingerprint)),
-      cluster_(config.shared_store() ? store : nullptr) {
-  if (cluster_) {
-    leases_ = std::make_unique<LeaseKeeper>(
-        cluster_, config_.lease_seconds,
-        [this](JobRecord* r) { return QuarantineIfCrashed(r); },
-        [this](const JobRecord& r) {
-          PublishState(r,
-                       r.job.state() == pb::QUEUED
-                           ? "queued again: its replica stopped renewing "
-                             "the lease; the run resumes from its checkpoint"
-                           : r.job.error(),
-                       0);
-        });
-  }
+      model_fingerprint_(std::move(model_fingerprint)) {
+  leases_ = std::make_unique<LeaseKeeper>(
+      store_, config_.lease_seconds,
+      [this](JobRecord* r) { return QuarantineIfCrashed(r); },
+      [this](const JobRecord& r) {
+        Announce(r,
+                 r.job.state() == pb::QUEUED
+                     ? "queued again: its server stopped renewing the "
+                       "lease; the run resumes from its checkpoint"
+                     : r.job.error(),
+                 0);
+      });
 }
 
 Scheduler::~Scheduler() {
@@ -57,51 +66,60 @@ Scheduler::~Scheduler() {
 }
 
 Status Scheduler::Recover() {
-  if (cluster_) return RecoverShared();
-  RemoveTree(config_.data_dir + "/staging");
-  JobQuery pending_query;
-  pending_query.states = {pb::QUEUED, pb::RUNNING};
-  pending_query.oldest_first = true;
-  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> pending,
-                      store_->List(pending_query));
-  std::lock_guard<std::mutex> lock(mu_);
-  for (JobRecord& r : pending) {
-    std::string note = "queued (recovered after restart)";
-    if (r.job.state() == pb::RUNNING && QuarantineIfCrashed(&r)) {
-      MG_RETURN_IF_ERROR(store_->Update(r));
-      metrics_->jobs_finished("failed").Increment();
-      PublishState(r, r.job.error(), 0);
-      LogJob(spdlog::level::warn, r.job.id(), "{}", r.job.error());
-      continue;
-    }
-    if (r.job.state() == pb::RUNNING) {
-      r.job.set_state(pb::QUEUED);
-      MG_RETURN_IF_ERROR(store_->Update(r));
-      note = fs::exists(PathsFor(config_.data_dir, r.job.id()).checkpoint)
-                 ? "interrupted run will resume from its checkpoint"
-                 : "interrupted run will restart";
-      LogJob(spdlog::level::info, r.job.id(), "{}", note);
-    }
-    queue_.push_back(r.job.id());
-    queued_options_[r.job.id()] = {r.job.options(), InputShape(r.job)};
-    int position = 0;
-    PublishState(r, note, QueuedEtaLocked(r.job.id(), &position));
-  }
-  // Folders of uploads that never committed.
+  // Only this server's staging is certainly stale; on a shared store a job
+  // folder without a record may be an upload another replica is about to
+  // commit, so only old ones are orphans there.
+  const bool shared = config_.shared_store();
+  RemoveTree(StagingRoot(config_.data_dir, shared ? config_.replica : ""));
+  const auto orphan_age =
+      shared ? std::chrono::hours(1) : std::chrono::hours(0);
   std::error_code ec;
   for (const auto& entry :
        fs::directory_iterator(config_.data_dir + "/jobs", ec)) {
-    std::string id = entry.path().filename().string();
-    if (!store_->Get(id).ok()) {
+    auto age = fs::file_time_type::clock::now() -
+               fs::last_write_time(entry.path(), ec);
+    if (ec || age < orphan_age) continue;
+    if (store_->Get(entry.path().filename().string()).status().code() ==
+        StatusCode::kNotFound) {
       spdlog::warn("removing {}: no committed job", entry.path().string());
       RemoveTree(entry.path().string());
     }
   }
-  if (!pending.empty()) {
-    spdlog::info("recovered {} pending job(s)", pending.size());
+  // Runs of dead servers (this one's previous process included: the store's
+  // RegisterReplica ended its leases); live replicas' runs are left alone.
+  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> requeued,
+                      store_->RequeueExpired([this](JobRecord* r) {
+                        return QuarantineIfCrashed(r);
+                      }));
+  for (const JobRecord& r : requeued) {
+    Announce(r,
+             r.job.state() != pb::QUEUED ? r.job.error()
+             : fs::exists(PathsFor(config_.data_dir, r.job.id()).checkpoint)
+                 ? "interrupted run will resume from its checkpoint"
+                 : "interrupted run will restart",
+             0);
   }
-  metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
-  RefreshGauges();
+  JobQuery queued_query;
+  queued_query.states = {pb::QUEUED};
+  queued_query.oldest_first = true;
+  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> queued,
+                      store_->List(queued_query));
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const JobRecord& r : queued) {
+    queue_.push_back(r.job.id());
+    queued_options_[r.job.id()] = {r.job.options(), InputShape(r.job)};
+    // The embedded store's watchers are served from the hub, which starts
+    // empty: give them the job's state (a shared store's log has it).
+    if (!shared) {
+      int position = 0;
+      PublishState(r, "queued (recovered after restart)",
+                   QueuedEtaLocked(r.job.id(), &position));
+    }
+  }
+  if (!requeued.empty() || !queued.empty()) {
+    spdlog::info("recovered {} interrupted and {} queued job(s)",
+                 requeued.size(), queued.size());
+  }
   return OkStatus();
 }
 
@@ -111,46 +129,10 @@ bool Scheduler::QuarantineIfCrashed(JobRecord* record) const {
       config_.max_crashes, NowUnixMs());
 }
 
-Status Scheduler::RecoverShared() {
-  // Other replicas run, stage and commit in this folder right now: only
-  // this replica's staging is certainly stale, and a job folder without a
-  // record may be an upload another replica is about to commit.
-  RemoveTree(StagingRoot(config_.data_dir, config_.replica));
-  const auto orphan_age = std::chrono::hours(1);
-  std::error_code ec;
-  for (const auto& entry :
-       fs::directory_iterator(config_.data_dir + "/jobs", ec)) {
-    auto age = fs::file_time_type::clock::now() -
-               fs::last_write_time(entry.path(), ec);
-    if (ec || age < orphan_age) continue;
-    if (store_->Get(entry.path().filename().string()).status().code() ==
-        StatusCode::kNotFound) {
-      spdlog::warn("removing {}: no committed job for an hour",
-                   entry.path().string());
-      RemoveTree(entry.path().string());
-    }
-  }
-  // Jobs of replicas that died; live replicas' runs are left alone.
-  MG_ASSIGN_OR_RETURN(std::vector<JobRecord> requeued,
-                      cluster_->RequeueExpired([this](JobRecord* r) {
-                        return QuarantineIfCrashed(r);
-                      }));
-  for (const JobRecord& r : requeued) {
-    PublishState(r,
-                 r.job.state() == pb::QUEUED
-                     ? "queued again: its replica stopped renewing the lease"
-                     : r.job.error(),
-                 0);
-  }
-  RefreshGauges();
-  return OkStatus();
-}
-
 void Scheduler::Start() {
   metrics_->workers().Set(config_.workers);
   for (int i = 0; i < config_.workers; ++i) {
-    workers_.emplace_back(
-        [this] { cluster_ ? ClusterWorkerLoop() : WorkerLoop(); });
+    workers_.emplace_back([this] { WorkerLoop(); });
   }
 }
 
@@ -172,7 +154,6 @@ void Scheduler::Shutdown() {
     run->token.Cancel();
   }
   lock.unlock();
-  work_cv_.notify_all();
   for (auto& t : workers_) t.join();
   workers_.clear();
 }
@@ -180,14 +161,6 @@ void Scheduler::Shutdown() {
 bool Scheduler::accepting() const {
   std::lock_guard<std::mutex> lock(mu_);
   return accepting_;
-}
-
-int64_t Scheduler::CountQueued() const {
-  if (cluster_) {  // the queue of every replica
-    auto counts = store_->CountByState("");
-    return counts.ok() ? (*counts)[pb::QUEUED] : 0;
-  }
-  return static_cast<int64_t>(queue_.size());
 }
 
 Status Scheduler::CheckCapacity(const std::string& tenant,
@@ -198,24 +171,17 @@ Status Scheduler::CheckCapacity(const std::string& tenant,
                    "server is shutting down; retry against another replica "
                    "or after the restart");
   }
-  if (const int64_t queued = CountQueued(); queued >= config_.queue_limit) {
-    return QueueFullRefusal(queued, config_.queue_limit);
-  }
+  QuotaUsage usage;
+  MG_ASSIGN_OR_RETURN(auto all, store_->CountByState(""));
+  usage.queued = all[pb::QUEUED];
   if (config_.tenant_max_queued > 0) {
-    MG_ASSIGN_OR_RETURN(auto counts, store_->CountByState(tenant));
-    int64_t active = counts[pb::QUEUED] + counts[pb::RUNNING];
-    if (active >= config_.tenant_max_queued) {
-      return TenantQuotaRefusal(active, config_.tenant_max_queued);
-    }
+    MG_ASSIGN_OR_RETURN(auto mine, store_->CountByState(tenant));
+    usage.tenant_active = mine[pb::QUEUED] + mine[pb::RUNNING];
   }
   if (config_.tenant_max_bytes > 0) {
-    MG_ASSIGN_OR_RETURN(int64_t stored, store_->StoredBytes(tenant));
-    if (stored + incoming_bytes > config_.tenant_max_bytes) {
-      return TenantStorageRefusal(stored, incoming_bytes,
-                                  config_.tenant_max_bytes);
-    }
+    MG_ASSIGN_OR_RETURN(usage.tenant_bytes, store_->StoredBytes(tenant));
   }
-  return OkStatus();
+  return CheckQuotas(QuotasOf(config_), usage, /*queued=*/true, incoming_bytes);
 }
 
 StatusOr<bool> Scheduler::Accept(JobRecord* record) {
@@ -224,23 +190,15 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
   std::unique_lock<std::mutex> lock(mu_);
   // Quotas and the key are decided in the store's transaction: requests
   // racing past CheckCapacity cannot overshoot them.
-  StoreQuotas quotas;
-  quotas.queue_limit = config_.queue_limit;
-  quotas.tenant_max_active = config_.tenant_max_queued;
-  quotas.tenant_max_bytes = config_.tenant_max_bytes;
   MG_ASSIGN_OR_RETURN(std::optional<JobRecord> holder,
-                      store_->InsertAdmitted(record, quotas));
+                      store_->InsertAdmitted(record, QuotasOf(config_)));
   if (holder) {
     *record = std::move(*holder);
     return false;
   }
-  if (queued && cluster_) {
-    PublishState(*record, "accepted",
-                 eta_->EstimateJobSeconds(record->job.options(), shape));
-  } else if (queued) {
+  if (queued) {
     queue_.push_back(record->job.id());
     queued_options_[record->job.id()] = {record->job.options(), shape};
-    metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
     int position = 0;
     PublishState(*record, "accepted",
                  QueuedEtaLocked(record->job.id(), &position));
@@ -248,7 +206,6 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
     PublishState(*record, "answered from the result cache", 0);
   }
   lock.unlock();
-  work_cv_.notify_one();
   RefreshGauges();
   return true;
 }
@@ -262,28 +219,22 @@ StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
     LogJob(spdlog::level::info, id, "cancel requested while running");
     return r;  // the worker records CANCELLED at the next step
   }
-  if (cluster_ && r.job.state() == pb::RUNNING) {
+  if (r.job.state() == pb::RUNNING) {
     // Running on another replica: its lease keeper sees the request.
-    MG_RETURN_IF_ERROR(cluster_->RequestCancel(id));
+    MG_RETURN_IF_ERROR(store_->RequestCancel(id));
     LogJob(spdlog::level::info, id, "cancel requested of replica {}",
            r.job.replica());
     return r;
   }
   if (r.job.state() == pb::QUEUED) {
-    queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
-    queued_options_.erase(id);
-    metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
-    r.job.set_state(pb::CANCELLED);
-    r.job.set_finished_unix_ms(NowUnixMs());
-    if (Status s = store_->Update(r); !s.ok()) {
-      // A replica claimed it since it was read: cancel the run instead.
-      if (!cluster_ || s.code() != StatusCode::kAborted) return s;
-      MG_RETURN_IF_ERROR(cluster_->RequestCancel(id));
+    ForgetQueuedLocked(id);
+    if (Status s = Transition(&r, pb::CANCELLED, "cancelled while queued");
+        !s.ok()) {
+      // A worker claimed it since it was read: cancel the run instead.
+      if (s.code() != StatusCode::kAborted) return s;
+      MG_RETURN_IF_ERROR(store_->RequestCancel(id));
       return store_->Get(id);
     }
-    metrics_->jobs_finished("cancelled").Increment();
-    PublishState(r, "cancelled while queued", 0);
-    LogJob(spdlog::level::info, id, "cancelled while queued");
     lock.unlock();
     RefreshGauges();
   }
@@ -299,9 +250,7 @@ Status Scheduler::Delete(const std::string& id) {
     it->second->user_cancelled = true;
     it->second->token.Cancel();
   } else {
-    queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
-    queued_options_.erase(id);
-    metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
+    ForgetQueuedLocked(id);
     // A run on another replica stops at its next renewal: the record and
     // with it the lease are gone.
     RemoveJobFiles(id);
@@ -312,6 +261,11 @@ Status Scheduler::Delete(const std::string& id) {
   lock.unlock();
   RefreshGauges();
   return OkStatus();
+}
+
+void Scheduler::ForgetQueuedLocked(const std::string& id) {
+  queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
+  queued_options_.erase(id);
 }
 
 Status Scheduler::AdmitCost(const pb::JobOptions& options,
@@ -385,23 +339,18 @@ void Scheduler::PublishState(const JobRecord& r, const std::string& message,
 }
 
 void Scheduler::RefreshGauges() {
-  // Shared store: only the metrics leader exports the cluster's job counts
-  // and queue (which autoscaling reads, deploy/kubernetes/scale-out/); the
-  // others export zeros, so that a sum over replicas counts each job once.
-  bool leader = true;
-  if (cluster_) {
-    StatusOr<bool> held = cluster_->HoldMetricsLeadership();
-    leader = held.ok() && *held;
-  }
+  // Only the metrics leader exports the store's job counts and queue (which
+  // autoscaling reads, deploy/kubernetes/scale-out/); other replicas export
+  // zeros, so that a sum over replicas counts each job once.
+  StatusOr<bool> held = store_->HoldMetricsLeadership();
+  const bool leader = held.ok() && *held;
   metrics_->metrics_leader().Set(leader ? 1 : 0);
   last_gauge_refresh_ = std::chrono::steady_clock::now();
   auto counts = store_->CountByState("");
   if (!counts.ok()) return;
   const double share = leader ? 1 : 0;
-  if (cluster_) {
-    metrics_->queue_depth().Set(share *
-                                static_cast<double>((*counts)[pb::QUEUED]));
-  }
+  metrics_->queue_depth().Set(share *
+                              static_cast<double>((*counts)[pb::QUEUED]));
   for (auto& [state, n] : *counts) {
     std::string name = StateName(state);
     for (char& c : name) c = static_cast<char>(tolower(c));
@@ -414,104 +363,10 @@ void Scheduler::RemoveJobFiles(const std::string& id) {
 }
 
 void Scheduler::WorkerLoop() {
-  while (true) {
-    std::string id;
-    auto run = std::make_shared<RunningJob>();
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      work_cv_.wait(lock, [this] {
-        return stopping_ || (!draining_ && !queue_.empty());
-      });
-      if (stopping_ || draining_) return;
-      id = queue_.front();
-      queue_.pop_front();
-      if (auto q = queued_options_.find(id); q != queued_options_.end()) {
-        run->shape = q->second.shape;
-        queued_options_.erase(q);
-      }
-      running_[id] = run;
-      metrics_->queue_depth().Set(static_cast<double>(queue_.size()));
-    }
-    metrics_->WorkerStarted();
-    // The worker thread's wall: the runner returns Status, but the
-    // bookkeeping around it must not end the process either.
-    const auto execute = [&] {
-      Execute(id, run);
-      return OkStatus();
-    };
-    if (Status s = CatchAll("worker", execute); !s.ok()) {
-      LogJob(spdlog::level::err, id, "{}", s.ToString());
-    }
-    metrics_->WorkerFinished();
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      running_.erase(id);
-    }
-    drain_cv_.notify_all();
-    RefreshGauges();
-  }
-}
-
-void Scheduler::Execute(const std::string& id,
-                        const std::shared_ptr<RunningJob>& run) {
-  auto got = store_->Get(id);
-  if (!got.ok()) {
-    LogJob(spdlog::level::err, id, "cannot load record: {}",
-           got.status().ToString());
-    return;
-  }
-  JobRecord r = std::move(got).value();
-  if (r.job.state() != pb::QUEUED) return;
-  if (run->token.cancelled()) {  // cancelled between dequeue and start
-    std::lock_guard<std::mutex> lock(mu_);
-    if (run->deleted) return;
-    r.job.set_state(pb::CANCELLED);
-    r.job.set_finished_unix_ms(NowUnixMs());
-    if (Status s = store_->Update(r); !s.ok()) {
-      LogJob(spdlog::level::err, id, "cannot record cancel: {}", s.ToString());
-    }
-    metrics_->jobs_finished("cancelled").Increment();
-    PublishState(r, "cancelled", 0);
-    return;
-  }
-  // Limits may have changed since the job was accepted (a restart with
-  // other flags): what cannot fit now is not started.
-  if (Status fits = AdmitCost(
-          r.job.options(),
-          CaptureShapeOf(r.job, PathsFor(config_.data_dir, id).input));
-      !fits.ok()) {
-    std::lock_guard<std::mutex> lock(mu_);
-    r.job.set_state(pb::FAILED);
-    r.job.set_error(std::string(StatusCodeName(fits.code())) + ": " +
-                    HumanMessage(fits));
-    r.job.set_error_code(pb::JOB_ERROR_RESOURCE_EXHAUSTED);
-    r.job.set_finished_unix_ms(NowUnixMs());
-    if (Status s = store_->Update(r); !s.ok()) {
-      LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
-    }
-    metrics_->jobs_finished("failed").Increment();
-    PublishState(r, r.job.error(), 0);
-    return;
-  }
-  if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
-    LogJob(spdlog::level::warn, id, "{}", s.ToString());
-  }
-  r.job.set_state(pb::RUNNING);
-  r.job.set_started_unix_ms(NowUnixMs());
-  r.job.set_attempts(r.job.attempts() + 1);
-  if (Status s = store_->Update(r); !s.ok()) {
-    LogJob(spdlog::level::err, id, "cannot mark running: {}", s.ToString());
-    return;
-  }
-  Run(std::move(r), run);
-}
-
-void Scheduler::ClusterWorkerLoop() {
-  // Between claims a worker sleeps until the store announces a change
-  // (LISTEN/NOTIFY), polling as the fallback.
+  // Between claims a worker sleeps until the store announces a change,
+  // polling as the fallback.
   constexpr auto kClaimPoll = std::chrono::milliseconds(500);
-  int64_t generation =
-      cluster_->WaitForChange(-1, std::chrono::milliseconds(0));
+  int64_t generation = store_->WaitForChange(-1, std::chrono::milliseconds(0));
   bool claim_failing = false;
   while (true) {
     {
@@ -519,40 +374,48 @@ void Scheduler::ClusterWorkerLoop() {
       if (stopping_ || draining_) return;
     }
     StatusOr<std::optional<JobRecord>> claimed =
-        cluster_->Claim(leases_->lease_ms());
+        store_->Claim(leases_->lease_ms());
     if (!claimed.ok() && !claim_failing) {
       spdlog::warn("cannot claim jobs: {}", claimed.status().message());
     }
     claim_failing = !claimed.ok();
     if (!claimed.ok() || !*claimed) {
       const int64_t seen = generation;
-      generation = cluster_->WaitForChange(generation, kClaimPoll);
+      generation = store_->WaitForChange(generation, kClaimPoll);
       // Jobs came or went; or, now and then, a leader may have gone.
-      if (generation != seen || std::chrono::steady_clock::now() -
-                                        last_gauge_refresh_.load() >=
-                                    kGaugeRefresh) {
+      if (generation != seen ||
+          std::chrono::steady_clock::now() - last_gauge_refresh_.load() >=
+              kGaugeRefresh) {
         RefreshGauges();
       }
       continue;
     }
-    JobRecord r = std::move(**claimed);
-    const std::string id = r.job.id();
-    // Only after the claim commits RUNNING (the claim picks the job): a
-    // death in between finds the previous run's mark and counts no crash.
-    if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
-      LogJob(spdlog::level::warn, id, "{}", s.ToString());
-    }
+    const std::string id = (*claimed)->job.id();
     auto run = std::make_shared<RunningJob>();
-    run->shape = InputShape(r.job);
+    bool shape_known = false;
     {
       std::lock_guard<std::mutex> lock(mu_);
+      if (auto q = queued_options_.find(id); q != queued_options_.end()) {
+        run->shape = q->second.shape;
+        shape_known = true;
+      }
+      ForgetQueuedLocked(id);
       running_[id] = run;
       if (stopping_) run->token.Cancel();  // claimed as shutdown began
     }
+    if (!shape_known) run->shape = InputShape((*claimed)->job);
     leases_->Track(
         id, [this, id](LeaseKeeper::Verdict v) { OnLeaseVerdict(id, v); });
     metrics_->WorkerStarted();
-    Run(std::move(r), run);
+    // The worker thread's wall: the runner returns Status, but the
+    // bookkeeping around it must not end the process either.
+    const auto execute = [&] {
+      Execute(std::move(**claimed), run);
+      return OkStatus();
+    };
+    if (Status s = CatchAll("worker", execute); !s.ok()) {
+      LogJob(spdlog::level::err, id, "{}", s.ToString());
+    }
     metrics_->WorkerFinished();
     leases_->Untrack(id);
     {
@@ -562,6 +425,61 @@ void Scheduler::ClusterWorkerLoop() {
     drain_cv_.notify_all();
     RefreshGauges();
   }
+}
+
+void Scheduler::Execute(JobRecord r, const std::shared_ptr<RunningJob>& run) {
+  const std::string id = r.job.id();
+  // Only after the claim committed RUNNING: a death in between finds the
+  // previous run's mark and counts no crash.
+  if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
+    LogJob(spdlog::level::warn, id, "{}", s.ToString());
+  }
+  if (run->token.cancelled()) {  // cancelled between claim and start
+    std::lock_guard<std::mutex> lock(mu_);
+    if (run->deleted) return;
+    if (run->user_cancelled) {
+      if (Status s = Transition(&r, pb::CANCELLED, "cancelled"); !s.ok()) {
+        LogJob(spdlog::level::err, id, "cannot record cancel: {}",
+               s.ToString());
+      }
+      return;
+    }
+  }
+  // Limits may have changed since the job was accepted (a restart with
+  // other flags): what cannot fit now is not started.
+  if (Status fits = AdmitCost(r.job.options(), run->shape); !fits.ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    r.job.set_error(std::string(StatusCodeName(fits.code())) + ": " +
+                    HumanMessage(fits));
+    r.job.set_error_code(pb::JOB_ERROR_RESOURCE_EXHAUSTED);
+    if (Status s = Transition(&r, pb::FAILED, r.job.error()); !s.ok()) {
+      LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
+    }
+    return;
+  }
+  Run(std::move(r), run);
+}
+
+Status Scheduler::Transition(JobRecord* r, pb::JobState to,
+                             const std::string& message, double eta_seconds) {
+  r->job.set_state(to);
+  if (IsTerminal(to)) r->job.set_finished_unix_ms(NowUnixMs());
+  MG_RETURN_IF_ERROR(store_->Update(*r));
+  Announce(*r, message, eta_seconds);
+  return OkStatus();
+}
+
+void Scheduler::Announce(const JobRecord& r, const std::string& message,
+                         double eta_seconds) {
+  const pb::JobState state = r.job.state();
+  if (IsTerminal(state)) {
+    std::string outcome = StateName(state);
+    for (char& c : outcome) c = static_cast<char>(tolower(c));
+    metrics_->jobs_finished(outcome).Increment();
+  }
+  PublishState(r, message, eta_seconds);
+  LogJob(state == pb::FAILED ? spdlog::level::warn : spdlog::level::info,
+         r.job.id(), "{}", message.empty() ? StateName(state) : message);
 }
 
 void Scheduler::OnLeaseVerdict(const std::string& id,
@@ -605,7 +523,12 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
 
   JobProgress progress(id, r.job.options(), hub_, metrics_, eta_, &run->live);
   auto t0 = std::chrono::steady_clock::now();
-  StatusOr<JobRunResult> result = runner_->Run(r, &progress, &run->token);
+  // The engine's copy runs under the capped budget; the record keeps what
+  // the client asked.
+  JobRecord capped = r;
+  capped.job.mutable_options()->set_time_budget_s(
+      EffectiveTimeBudget(r.job.options(), AdmissionLimitsFor(config_)));
+  StatusOr<JobRunResult> result = runner_->Run(capped, &progress, &run->token);
   const std::string failed_stage = progress.stage();
   progress.Finish(result.ok() && !run->token.cancelled());
   double seconds =
@@ -620,48 +543,43 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
   if (run->lease_lost) return;  // the lease's holder commits, not this run
   if (run->token.cancelled() && !run->user_cancelled) {
     // Shutdown: the record goes back to QUEUED; the checkpoint resumes it.
-    r.job.set_state(pb::QUEUED);
-    if (Status s = store_->Update(r); !s.ok()) {
+    if (Status s = Transition(&r, pb::QUEUED,
+                              "interrupted by shutdown; stays queued and "
+                              "resumes from its checkpoint");
+        !s.ok()) {
       LogJob(spdlog::level::err, id, "cannot requeue: {}", s.ToString());
     }
     return;
   }
-  r.job.set_finished_unix_ms(NowUnixMs());
-  std::string outcome;
+  pb::JobState outcome;
   if (result.ok()) {
-    r.job.set_state(pb::SUCCEEDED);
+    outcome = pb::SUCCEEDED;
     r.job.set_summary_json(result->summary_json);
     r.cache_key = RekeyForModel(r.cache_key, model_fingerprint_);
     metrics_->nonfinite_events().Increment(result->nonfinite_events);
-    outcome = "succeeded";
   } else if (run->user_cancelled) {
-    r.job.set_state(pb::CANCELLED);
-    outcome = "cancelled";
+    outcome = pb::CANCELLED;
   } else {
-    r.job.set_state(pb::FAILED);
+    outcome = pb::FAILED;
     r.job.set_error(result.status().ToString());
     r.job.set_error_code(
         JobErrorCodeFor(result.status(), failed_stage,
                         NeedsModel(NormalizeJobOptions(r.job.options())) &&
                             model_fingerprint_.empty()));
-    outcome = "failed";
   }
   r.stored_bytes = TreeBytes(PathsFor(config_.data_dir, id).dir);
-  if (Status s = store_->Update(r); !s.ok()) {
+  const std::string message =
+      outcome == pb::FAILED
+          ? r.job.error()
+          : (outcome == pb::SUCCEEDED ? "succeeded" : "cancelled");
+  if (Status s = Transition(&r, outcome, message); !s.ok()) {
+    // The lease went to another replica meanwhile: its run commits.
     LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
-    // Shared store: the lease went to another replica meanwhile.
-    if (cluster_) return;
+    return;
   }
-  metrics_->jobs_finished(outcome).Increment();
   metrics_->job_duration().Observe(seconds);
   metrics_->job_run(method).Observe(seconds);
-  PublishState(r, outcome == "failed" ? r.job.error() : outcome, 0);
-  if (outcome == "failed") {
-    LogJob(spdlog::level::warn, id, "failed after {:.1f} s: {}", seconds,
-           r.job.error());
-  } else {
-    LogJob(spdlog::level::info, id, "{} after {:.1f} s", outcome, seconds);
-  }
+  LogJob(spdlog::level::info, id, "the run took {:.1f} s", seconds);
 }
 
 }  // namespace mg::server

@@ -1,6 +1,7 @@
-// The job lifecycle: accepts jobs into the durable store, runs them on a
-// worker pool, and owns every state transition (QUEUED -> RUNNING ->
-// SUCCEEDED | FAILED | CANCELLED), its event and its metrics.
+// The job lifecycle: accepts jobs into the durable store, whose jobs table
+// is the queue (server/store/job_store.h), runs what its workers claim, and
+// owns every state transition (QUEUED -> RUNNING -> SUCCEEDED | FAILED |
+// CANCELLED), its event and its metrics. One code path for both stores.
 #pragma once
 
 #include <atomic>
@@ -35,9 +36,9 @@ class Scheduler {
             std::string model_fingerprint);
   ~Scheduler();
 
-  // Start-up: interrupted runs go back to QUEUED (they resume from their
-  // checkpoint), queued jobs are re-enqueued in submission order, and
-  // uploads or folders without a committed record are removed.
+  // Start-up: runs of dead servers go back to QUEUED (they resume from
+  // their checkpoint) or are quarantined, and this server's stale staging
+  // and folders without a committed record are removed.
   Status Recover();
   void Start();
   // Stops accepting, lets running jobs finish for the grace period, then
@@ -70,24 +71,34 @@ class Scheduler {
     CancelToken token;
     bool user_cancelled = false;  // vs. interrupted by shutdown
     bool deleted = false;
-    bool lease_lost = false;  // shared store: another replica may run it
+    bool lease_lost = false;  // another replica may run it now
     LiveProgress live;        // ETA and stage, for GetJob and ListJobs
     CaptureShape shape;       // of its upload, read once (InputShape)
   };
 
+  // Claims jobs from the store and runs them until shutdown.
   void WorkerLoop();
-  // Shared store: workers claim from the store's queue instead.
-  void ClusterWorkerLoop();
-  Status RecoverShared();
-  // For a job whose server died while running it, on either store: counts
-  // the crash from its progress mark and quarantines it at --max-crashes
+  // For a job whose server died while running it: counts the crash from
+  // its progress mark and quarantines it at --max-crashes
   // (server/jobs/quarantine.h).
   bool QuarantineIfCrashed(JobRecord* record) const;
   void OnLeaseVerdict(const std::string& id, LeaseKeeper::Verdict verdict);
-  // Marks a locally queued job RUNNING, then runs it.
-  void Execute(const std::string& id, const std::shared_ptr<RunningJob>& run);
+  // Starts a claimed job unless it was cancelled or no longer fits the
+  // limits, then runs it.
+  void Execute(JobRecord r, const std::shared_ptr<RunningJob>& run);
   // Runs a RUNNING job and commits its outcome.
   void Run(JobRecord r, const std::shared_ptr<RunningJob>& run);
+  // The one way this server changes a job's state: sets `to` (and the
+  // finish time when terminal), commits *r and then Announces it. When the
+  // commit fails nothing else happens.
+  Status Transition(JobRecord* r, pb::JobState to, const std::string& message,
+                    double eta_seconds = 0);
+  // What follows every committed change of state, the store's own (claims,
+  // RequeueExpired) included: the event, the outcome's metric, the log.
+  void Announce(const JobRecord& r, const std::string& message,
+                double eta_seconds);
+  // Drops a job from the ETA view of the queue (queue_).
+  void ForgetQueuedLocked(const std::string& id);
   void PublishState(const JobRecord& record, const std::string& message,
                     double eta_seconds);
   void RefreshGauges();
@@ -97,7 +108,6 @@ class Scheduler {
   // configuration reads its photo size).
   // Reads the upload's image headers: call without mu_ held, once a job.
   CaptureShape InputShape(const pb::Job& job) const;
-  int64_t CountQueued() const;
 
   const ServerConfig config_;
   JobStore* store_;
@@ -106,12 +116,13 @@ class Scheduler {
   EtaEstimator* eta_;
   const JobRunner* runner_;
   const std::string model_fingerprint_;
-  JobStore* const cluster_;              // null: this server alone
-  std::unique_ptr<LeaseKeeper> leases_;  // with cluster_
+  std::unique_ptr<LeaseKeeper> leases_;
 
   mutable std::mutex mu_;
-  std::condition_variable work_cv_;   // workers wait for jobs
   std::condition_variable drain_cv_;  // shutdown waits for running jobs
+  // The jobs this server accepted or recovered, in submission order: what
+  // queue positions and ETAs are estimated from. The store's claim decides
+  // what runs next.
   std::deque<std::string> queue_;
   // For ETAs: a queued job's options and the shape of its upload.
   struct QueuedJob {
@@ -124,8 +135,8 @@ class Scheduler {
   bool draining_ = false;  // no new job starts
   bool stopping_ = false;  // workers exit
   std::vector<std::thread> workers_;
-  // Idle cluster workers refresh the gauges at least this often, so that
-  // another replica takes over from a metrics leader that died.
+  // Idle workers refresh the gauges at least this often, so that another
+  // replica takes over from a metrics leader that died.
   static constexpr auto kGaugeRefresh = std::chrono::seconds(5);
   std::atomic<std::chrono::steady_clock::time_point> last_gauge_refresh_{};
 };

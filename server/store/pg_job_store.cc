@@ -3,7 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <sys/select.h>
 
-#include "server/store/quota_refusals.h"
+#include "server/store/job_sql.h"
+#include "server/store/quotas.h"
 #include "server/util/clock.h"
 
 namespace mg::server {
@@ -55,36 +56,47 @@ CREATE TABLE replicas (
   expires_ms BIGINT NOT NULL
 );
 )sql",
+    // 2: fair shares: when each tenant's job was last claimed.
+    R"sql(
+CREATE TABLE tenant_shares (
+  tenant TEXT PRIMARY KEY,
+  last_served BIGINT NOT NULL
+);
+)sql",
 };
 
 // Milliseconds since the epoch on the database's clock: every lease is
 // judged by one clock, whatever the replicas' clocks say.
 constexpr char kNowMs[] =
     "(extract(epoch from clock_timestamp()) * 1000)::bigint";
-constexpr char kColumns[] =
-    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos, "
-    "version, request_hash";
 constexpr char kChannel[] = "mg_changes";
 // Advisory lock key serialising migrations of replicas starting at once.
 constexpr int64_t kMigrationLock = 0x6d67736572766500;  // "mgserve"
 constexpr int64_t kAdmissionLock = kMigrationLock + 1;
 constexpr int64_t kMetricsLeaderLock = kMigrationLock + 2;
+// Claims choose among tenants: one at a time cluster-wide, so that two
+// replicas never both see a tenant with no running job.
+constexpr int64_t kClaimLock = kMigrationLock + 3;
+// The job a claim takes ($1 QUEUED, $2 RUNNING): the oldest queued job of
+// the tenant with the fewest running jobs; between tenants with as many,
+// the one served least recently (with one worker that is every claim after
+// a job ends: 0 running against 0).
+constexpr char kFairShareNext[] = R"sql(
+SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE state = $1
+                   GROUP BY tenant) AS q
+LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM jobs WHERE state = $2
+           GROUP BY tenant) AS r ON r.tenant = q.tenant
+LEFT JOIN tenant_shares AS t ON t.tenant = q.tenant
+ORDER BY COALESCE(r.n, 0), COALESCE(t.last_served, 0), q.seq LIMIT 1
+)sql";
 constexpr auto kListenPoll = std::chrono::milliseconds(250);
 
+// Row `i` of a SELECT of kRecordColumns.
 Status ReadRecord(const PgRows& rows, int i, JobRecord* r) {
-  r->seq = rows.Int(i, 0);
-  r->tenant = rows.Text(i, 1);
-  r->idempotency_key = rows.Text(i, 2);
-  r->cache_key = rows.Text(i, 3);
-  r->stored_bytes = rows.Int(i, 4);
-  r->version = rows.Int(i, 7);
-  r->request_hash = rows.Text(i, 8);
-  if (!r->job.ParseFromString(rows.Bytes(i, 5)) ||
-      !r->raw_photos.ParseFromString(rows.Bytes(i, 6))) {
-    return DataLossError("job store: unreadable record at seq " +
-                         std::to_string(r->seq));
-  }
-  return OkStatus();
+  RecordRow row{[&](int col) { return rows.Int(i, col); },
+                [&](int col) { return rows.Text(i, col); },
+                [&](int col) { return rows.Bytes(i, col); }};
+  return server::ReadRecord(row, r);
 }
 
 PgParam State(pb::JobState s) { return PgInt(static_cast<int64_t>(s)); }
@@ -185,8 +197,7 @@ StatusOr<std::vector<JobRecord>> PgJobStore::Query(
 StatusOr<std::optional<JobRecord>> PgJobStore::QueryFirst(
     const std::string& sql, const std::vector<PgParam>& params) {
   MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, Query(sql, params));
-  if (rows.empty()) return std::optional<JobRecord>();
-  return std::optional<JobRecord>(std::move(rows.front()));
+  return FirstOf(std::move(rows));
 }
 
 Status PgJobStore::InsertLocked(JobRecord* r) {
@@ -222,7 +233,7 @@ Status PgJobStore::Insert(JobRecord* r) {
 StatusOr<std::optional<JobRecord>> PgJobStore::InsertAdmitted(
     JobRecord* r, const StoreQuotas& limits) {
   std::lock_guard<std::mutex> lock(mu_);
-  const std::string sql_holder = std::string("SELECT ") + kColumns +
+  const std::string sql_holder = std::string("SELECT ") + kRecordColumns +
                                  " FROM jobs WHERE tenant = $1 AND "
                                  "idempotency_key = $2 AND $2 <> ''";
   auto holder = [&]() -> StatusOr<std::optional<JobRecord>> {
@@ -249,21 +260,12 @@ StatusOr<std::optional<JobRecord>> PgJobStore::InsertAdmitted(
                 "(WHERE tenant = $3 AND state IN ($1, $2)), COALESCE(SUM("
                 "stored_bytes) FILTER (WHERE tenant = $3), 0) FROM jobs",
                 {State(pb::QUEUED), State(pb::RUNNING), {r->tenant}}));
-  const int64_t queued = counts.Int(0, 0), active = counts.Int(0, 1),
-                stored = counts.Int(0, 2);
-  if (r->job.state() == pb::QUEUED) {
-    if (limits.queue_limit > 0 && queued >= limits.queue_limit) {
-      return QueueFullRefusal(queued, limits.queue_limit);
-    }
-    if (limits.tenant_max_active > 0 && active >= limits.tenant_max_active) {
-      return TenantQuotaRefusal(active, limits.tenant_max_active);
-    }
-  }
-  if (limits.tenant_max_bytes > 0 &&
-      stored + r->stored_bytes > limits.tenant_max_bytes) {
-    return TenantStorageRefusal(stored, r->stored_bytes,
-                                limits.tenant_max_bytes);
-  }
+  QuotaUsage usage;
+  usage.queued = counts.Int(0, 0);
+  usage.tenant_active = counts.Int(0, 1);
+  usage.tenant_bytes = counts.Int(0, 2);
+  MG_RETURN_IF_ERROR(CheckQuotas(limits, usage, r->job.state() == pb::QUEUED,
+                                 r->stored_bytes));
   MG_RETURN_IF_ERROR(InsertLocked(r));
   MG_RETURN_IF_ERROR(tx.Commit());
   return std::optional<JobRecord>();
@@ -338,49 +340,26 @@ Status PgJobStore::Update(const JobRecord& r) {
 }
 
 StatusOr<JobRecord> PgJobStore::Get(const std::string& id) {
-  MG_ASSIGN_OR_RETURN(
-      std::optional<JobRecord> row,
-      QueryFirst(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = $1",
-                 {{id}}));
+  MG_ASSIGN_OR_RETURN(std::optional<JobRecord> row,
+                      QueryFirst(std::string("SELECT ") + kRecordColumns +
+                                     " FROM jobs WHERE id = $1",
+                                 {{id}}));
   if (!row) return NotFoundError("job " + id + " not found");
   return std::move(*row);
 }
 
 StatusOr<std::vector<JobRecord>> PgJobStore::List(const JobQuery& q) {
-  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs WHERE TRUE";
+  SqlStatement st =
+      ListStatement(q, [](int n) { return "$" + std::to_string(n); });
   std::vector<PgParam> params;
-  auto next = [&params] { return "$" + std::to_string(params.size()); };
-  if (!q.tenant.empty()) {
-    params.push_back({q.tenant});
-    sql += " AND tenant = " + next();
-  }
-  if (!q.states.empty()) {
-    sql += " AND state IN (";
-    for (size_t i = 0; i < q.states.size(); ++i) {
-      params.push_back(State(q.states[i]));
-      sql += (i ? ", " : "") + next();
+  for (const SqlArg& arg : st.args) {
+    if (const auto* v = std::get_if<int64_t>(&arg)) {
+      params.push_back(PgInt(*v));
+    } else {
+      params.push_back({std::get<std::string>(arg)});
     }
-    sql += ")";
   }
-  if (q.before_seq > 0) {
-    params.push_back(PgInt(q.before_seq));
-    sql += " AND seq < " + next();
-  }
-  if (q.finished_before_ms > 0) {
-    params.push_back(PgInt(q.finished_before_ms));
-    sql += " AND finished_ms > 0 AND finished_ms < " + next();
-  }
-  if (!q.label.empty()) {
-    params.push_back({q.label});
-    sql += " AND label = " + next();
-  }
-  if (q.updated_after_ms > 0) {
-    params.push_back(PgInt(q.updated_after_ms));
-    sql += " AND updated_ms > " + next();
-  }
-  sql += q.oldest_first ? " ORDER BY seq ASC" : " ORDER BY seq DESC";
-  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
-  return Query(sql, params);
+  return Query(st.sql, params);
 }
 
 Status PgJobStore::Delete(const std::string& id) {
@@ -418,7 +397,7 @@ StatusOr<int64_t> PgJobStore::StoredBytes(const std::string& tenant) {
 
 StatusOr<std::optional<JobRecord>> PgJobStore::FindByIdempotencyKey(
     const std::string& tenant, const std::string& key) {
-  return QueryFirst(std::string("SELECT ") + kColumns +
+  return QueryFirst(std::string("SELECT ") + kRecordColumns +
                         " FROM jobs WHERE tenant = $1 AND idempotency_key = "
                         "$2 ORDER BY seq LIMIT 1",
                     {{tenant}, {key}});
@@ -426,7 +405,7 @@ StatusOr<std::optional<JobRecord>> PgJobStore::FindByIdempotencyKey(
 
 StatusOr<std::optional<JobRecord>> PgJobStore::FindSucceeded(
     const std::string& tenant, const std::string& cache_key) {
-  return QueryFirst(std::string("SELECT ") + kColumns +
+  return QueryFirst(std::string("SELECT ") + kRecordColumns +
                         " FROM jobs WHERE tenant = $1 AND cache_key = $2 AND "
                         "state = $3 ORDER BY seq DESC LIMIT 1",
                     {{tenant}, {cache_key}, State(pb::SUCCEEDED)});
@@ -469,12 +448,14 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
   std::lock_guard<std::mutex> lock(mu_);
   Transaction tx(db_.get());
   MG_RETURN_IF_ERROR(tx.Begin());
+  MG_RETURN_IF_ERROR(
+      db_->Exec("SELECT pg_advisory_xact_lock($1)", {PgInt(kClaimLock)})
+          .status());
   MG_ASSIGN_OR_RETURN(
-      PgRows rows,
-      db_->Exec(std::string("SELECT ") + kColumns +
-                    " FROM jobs WHERE state = $1 ORDER BY seq LIMIT 1 "
-                    "FOR UPDATE SKIP LOCKED",
-                {State(pb::QUEUED)}));
+      PgRows rows, db_->Exec(std::string("SELECT ") + kRecordColumns +
+                                 " FROM jobs WHERE seq = (" + kFairShareNext +
+                                 ") FOR UPDATE",
+                             {State(pb::QUEUED), State(pb::RUNNING)}));
   if (rows.size() == 0) return std::optional<JobRecord>();
   JobRecord r;
   MG_RETURN_IF_ERROR(ReadRecord(rows, 0, &r));
@@ -498,6 +479,13 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
                  PgInt(lease_ms),
                  PgInt(r.job.updated_unix_ms())}));
   r.version = claimed.Int(0, 0);
+  MG_RETURN_IF_ERROR(
+      db_->Exec("INSERT INTO tenant_shares (tenant, last_served) VALUES ($1, "
+                "(SELECT COALESCE(MAX(last_served), 0) + 1 FROM "
+                "tenant_shares)) ON CONFLICT (tenant) DO UPDATE SET "
+                "last_served = EXCLUDED.last_served",
+                {{r.tenant}})
+          .status());
   MG_RETURN_IF_ERROR(tx.Commit());
   held_[r.job.id()] = r.job.attempts();
   return std::optional<JobRecord>(std::move(r));
@@ -544,7 +532,7 @@ StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(
   MG_RETURN_IF_ERROR(tx.Begin());
   MG_ASSIGN_OR_RETURN(
       PgRows rows,
-      db_->Exec(std::string("SELECT ") + kColumns +
+      db_->Exec(std::string("SELECT ") + kRecordColumns +
                     " FROM jobs WHERE state = $1 AND lease_expires_ms < " +
                     kNowMs + " ORDER BY seq FOR UPDATE SKIP LOCKED",
                 {State(pb::RUNNING)}));
@@ -592,8 +580,7 @@ Status PgJobStore::RequestCancel(const std::string& id) {
 Status PgJobStore::AppendEvents(
     const std::vector<std::pair<std::string, pb::JobEvent>>& events) {
   if (events.empty()) return OkStatus();
-  std::map<std::string, std::vector<pb::JobEvent>> by_job;
-  for (const auto& [id, e] : events) by_job[id].push_back(e);
+  std::map<std::string, std::vector<pb::JobEvent>> by_job = EventsByJob(events);
   std::lock_guard<std::mutex> lock(mu_);
   Transaction tx(db_.get());
   MG_RETURN_IF_ERROR(tx.Begin());

@@ -7,7 +7,8 @@
 #include <cstring>
 #include <iterator>
 
-#include "server/store/quota_refusals.h"
+#include "server/store/job_sql.h"
+#include "server/store/quotas.h"
 #include "server/util/clock.h"
 
 namespace mg::server {
@@ -60,6 +61,13 @@ CREATE TABLE events (
   PRIMARY KEY (job_id, seq)
 );
 )sql",
+    // 3: fair shares: when each tenant's job was last claimed.
+    R"sql(
+CREATE TABLE tenant_shares (
+  tenant TEXT PRIMARY KEY,
+  last_served INTEGER NOT NULL
+);
+)sql",
 };
 constexpr int64_t kSchemaVersion =
     1 + static_cast<int64_t>(std::size(kMigrations));
@@ -72,9 +80,24 @@ UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
    GROUP BY tenant, idempotency_key);
 )sql";
 
-constexpr char kColumns[] =
-    "seq, tenant, idempotency_key, cache_key, stored_bytes, job, raw_photos, "
-    "request_hash, version";
+// The seq of the job a claim takes (?1 RUNNING, ?5 QUEUED): the oldest
+// queued job of the tenant with the fewest running jobs; between tenants
+// with as many, the one served least recently (with one worker that is
+// every claim after a job ends: 0 running against 0).
+constexpr char kFairShareNext[] = R"sql(
+SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE state = ?5
+                   GROUP BY tenant) AS q
+LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM jobs WHERE state = ?1
+           GROUP BY tenant) AS r ON r.tenant = q.tenant
+LEFT JOIN tenant_shares AS t ON t.tenant = q.tenant
+ORDER BY COALESCE(r.n, 0), COALESCE(t.last_served, 0), q.seq LIMIT 1
+)sql";
+// Marks tenant ?1 served by the latest claim.
+constexpr char kMarkServed[] = R"sql(
+INSERT INTO tenant_shares (tenant, last_served)
+  VALUES (?1, (SELECT COALESCE(MAX(last_served), 0) + 1 FROM tenant_shares))
+  ON CONFLICT (tenant) DO UPDATE SET last_served = excluded.last_served
+)sql";
 
 int64_t StateArg(pb::JobState s) { return static_cast<int64_t>(s); }
 
@@ -131,21 +154,12 @@ class SqliteJobStore::Statement {
     int n = sqlite3_column_bytes(stmt_, col);
     return data ? std::string(static_cast<const char*>(data), n) : "";
   }
-  // The current row of a SELECT of kColumns.
+  // The current row of a SELECT of kRecordColumns.
   Status ReadRecord(JobRecord* r) {
-    r->seq = Int(0);
-    r->tenant = Blob(1);
-    r->idempotency_key = Blob(2);
-    r->cache_key = Blob(3);
-    r->stored_bytes = Int(4);
-    r->request_hash = Blob(7);
-    r->version = Int(8);
-    if (!r->job.ParseFromString(Blob(5)) ||
-        !r->raw_photos.ParseFromString(Blob(6))) {
-      return DataLossError("job store: unreadable record at seq " +
-                           std::to_string(r->seq));
-    }
-    return OkStatus();
+    RecordRow row{[this](int col) { return Int(col); },
+                  [this](int col) { return Blob(col); },
+                  [this](int col) { return Blob(col); }};
+    return server::ReadRecord(row, r);
   }
 
  private:
@@ -316,7 +330,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
   if (!record->idempotency_key.empty()) {
     MG_ASSIGN_OR_RETURN(
         std::vector<JobRecord> holders,
-        QueryLocked(std::string("SELECT ") + kColumns +
+        QueryLocked(std::string("SELECT ") + kRecordColumns +
                         " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2"
                         " AND idempotency_key != '' LIMIT 1",
                     {record->tenant, record->idempotency_key}));
@@ -324,36 +338,22 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::AdmitLocked(
       return std::optional<JobRecord>(std::move(holders.front()));
     }
   }
-  const int64_t queued = static_cast<int64_t>(pb::QUEUED);
-  const int64_t running = static_cast<int64_t>(pb::RUNNING);
-  if (record->job.state() == pb::QUEUED && limits.queue_limit > 0) {
-    MG_ASSIGN_OR_RETURN(
-        int64_t n,
-        QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE state = ?1", {queued}));
-    if (n >= limits.queue_limit) {
-      return QueueFullRefusal(n, limits.queue_limit);
-    }
-  }
-  if (record->job.state() == pb::QUEUED && limits.tenant_max_active > 0) {
-    MG_ASSIGN_OR_RETURN(int64_t n,
-                        QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE "
-                                       "tenant = ?1 AND state IN (?2, ?3)",
-                                       {record->tenant, queued, running}));
-    if (n >= limits.tenant_max_active) {
-      return TenantQuotaRefusal(n, limits.tenant_max_active);
-    }
-  }
-  if (limits.tenant_max_bytes > 0) {
-    MG_ASSIGN_OR_RETURN(
-        int64_t stored,
-        QueryIntLocked("SELECT COALESCE(SUM(stored_bytes), 0) FROM jobs WHERE "
-                       "tenant = ?1",
-                       {record->tenant}));
-    if (stored + record->stored_bytes > limits.tenant_max_bytes) {
-      return TenantStorageRefusal(stored, record->stored_bytes,
-                                  limits.tenant_max_bytes);
-    }
-  }
+  QuotaUsage usage;
+  MG_ASSIGN_OR_RETURN(
+      usage.queued, QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE state = ?1",
+                                   {StateArg(pb::QUEUED)}));
+  MG_ASSIGN_OR_RETURN(usage.tenant_active,
+                      QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE "
+                                     "tenant = ?1 AND state IN (?2, ?3)",
+                                     {record->tenant, StateArg(pb::QUEUED),
+                                      StateArg(pb::RUNNING)}));
+  MG_ASSIGN_OR_RETURN(
+      usage.tenant_bytes,
+      QueryIntLocked("SELECT COALESCE(SUM(stored_bytes), 0) FROM jobs WHERE "
+                     "tenant = ?1",
+                     {record->tenant}));
+  MG_RETURN_IF_ERROR(CheckQuotas(
+      limits, usage, record->job.state() == pb::QUEUED, record->stored_bytes));
   MG_RETURN_IF_ERROR(InsertLocked(record));
   return std::optional<JobRecord>();
 }
@@ -398,8 +398,9 @@ Status SqliteJobStore::Update(const JobRecord& r) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto held = held_.find(id);
+    const bool was_held = held != held_.end();
     int64_t changed = 0;
-    if (held != held_.end()) {
+    if (was_held) {
       // A run's commit: only while this instance still holds that attempt.
       MG_ASSIGN_OR_RETURN(
           changed,
@@ -408,16 +409,25 @@ Status SqliteJobStore::Update(const JobRecord& r) {
                           static_cast<int64_t>(held->second)}));
       if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
     } else {
-      MG_ASSIGN_OR_RETURN(changed, WriteRowLocked(r, "1", {}));
+      // Anyone else: never over a run in progress, never over a change
+      // made since `r` was read.
+      MG_ASSIGN_OR_RETURN(changed,
+                          WriteRowLocked(r, "state != ?10 AND version = ?11",
+                                         {StateArg(pb::RUNNING), r.version}));
     }
     if (changed == 0) {
       MG_ASSIGN_OR_RETURN(
           int64_t exists,
           QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE id = ?1", {id}));
       if (exists == 0) return NotFoundError("job " + id + " not found");
+      if (was_held || r.job.state() == pb::RUNNING) {
+        return AbortedError("job " + id +
+                            ": this server's lease on it is gone (another "
+                            "server took it over)");
+      }
       return AbortedError("job " + id +
-                          ": this store's lease on it is gone (another "
-                          "replica took it over)");
+                          " changed since it was read (a worker claimed it, "
+                          "or another request changed it); read it again");
     }
   }
   Announce();
@@ -450,8 +460,7 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::QueryLocked(
 StatusOr<std::optional<JobRecord>> SqliteJobStore::QueryFirst(
     const std::string& sql, const std::vector<Arg>& args) {
   MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, Query(sql, args));
-  if (rows.empty()) return std::optional<JobRecord>();
-  return std::optional<JobRecord>(std::move(rows.front()));
+  return FirstOf(std::move(rows));
 }
 
 StatusOr<int64_t> SqliteJobStore::QueryInt(const std::string& sql,
@@ -471,49 +480,18 @@ StatusOr<int64_t> SqliteJobStore::QueryIntLocked(const std::string& sql,
 }
 
 StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
-  MG_ASSIGN_OR_RETURN(
-      std::optional<JobRecord> row,
-      QueryFirst(std::string("SELECT ") + kColumns + " FROM jobs WHERE id = ?1",
-                 {id}));
+  MG_ASSIGN_OR_RETURN(std::optional<JobRecord> row,
+                      QueryFirst(std::string("SELECT ") + kRecordColumns +
+                                     " FROM jobs WHERE id = ?1",
+                                 {id}));
   if (!row) return NotFoundError("job " + id + " not found");
   return std::move(*row);
 }
 
 StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
-  std::string sql = std::string("SELECT ") + kColumns + " FROM jobs WHERE 1";
-  std::vector<Arg> args;
-  auto next = [&args] { return "?" + std::to_string(args.size()); };
-  if (!q.tenant.empty()) {
-    args.emplace_back(q.tenant);
-    sql += " AND tenant = " + next();
-  }
-  if (!q.states.empty()) {
-    sql += " AND state IN (";
-    for (size_t i = 0; i < q.states.size(); ++i) {
-      args.emplace_back(static_cast<int64_t>(q.states[i]));
-      sql += (i ? ", " : "") + next();
-    }
-    sql += ")";
-  }
-  if (q.before_seq > 0) {
-    args.emplace_back(q.before_seq);
-    sql += " AND seq < " + next();
-  }
-  if (q.finished_before_ms > 0) {
-    args.emplace_back(q.finished_before_ms);
-    sql += " AND finished_ms > 0 AND finished_ms < " + next();
-  }
-  if (!q.label.empty()) {
-    args.emplace_back(q.label);
-    sql += " AND label = " + next();
-  }
-  if (q.updated_after_ms > 0) {
-    args.emplace_back(q.updated_after_ms);
-    sql += " AND updated_ms > " + next();
-  }
-  sql += q.oldest_first ? " ORDER BY seq ASC" : " ORDER BY seq DESC";
-  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
-  return Query(sql, args);
+  SqlStatement st =
+      ListStatement(q, [](int n) { return "?" + std::to_string(n); });
+  return Query(st.sql, st.args);
 }
 
 Status SqliteJobStore::Delete(const std::string& id) {
@@ -551,7 +529,7 @@ StatusOr<int64_t> SqliteJobStore::StoredBytes(const std::string& tenant) {
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::FindByIdempotencyKey(
     const std::string& tenant, const std::string& key) {
-  return QueryFirst(std::string("SELECT ") + kColumns +
+  return QueryFirst(std::string("SELECT ") + kRecordColumns +
                         " FROM jobs WHERE tenant = ?1 AND idempotency_key = ?2 "
                         "AND idempotency_key != '' LIMIT 1",
                     {tenant, key});
@@ -559,7 +537,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::FindByIdempotencyKey(
 
 StatusOr<std::optional<JobRecord>> SqliteJobStore::FindSucceeded(
     const std::string& tenant, const std::string& cache_key) {
-  return QueryFirst(std::string("SELECT ") + kColumns +
+  return QueryFirst(std::string("SELECT ") + kRecordColumns +
                         " FROM jobs WHERE tenant = ?1 AND cache_key = ?2 AND "
                         "state = ?3 ORDER BY seq DESC LIMIT 1",
                     {tenant, cache_key, static_cast<int64_t>(pb::SUCCEEDED)});
@@ -589,10 +567,8 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
           std::vector<JobRecord> rows,
           QueryLocked(std::string("UPDATE jobs SET state = ?1, replica = ?2, "
                                   "lease_expires_ms = ?3, updated_ms = ?4, "
-                                  "version = version + 1 WHERE seq = (SELECT "
-                                  "seq FROM jobs WHERE state = ?5 ORDER BY "
-                                  "seq LIMIT 1) RETURNING ") +
-                          kColumns,
+                                  "version = version + 1 WHERE seq = (") +
+                          kFairShareNext + ") RETURNING " + kRecordColumns,
                       {StateArg(pb::RUNNING), replica_, now + lease_ms, now,
                        StateArg(pb::QUEUED)}));
       if (rows.empty()) return OkStatus();
@@ -610,6 +586,9 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
       st.Bind(2, r.job.attempts());
       st.BindBlob(3, r.job.SerializeAsString());
       MG_RETURN_IF_ERROR(st.StepDone());
+      Statement served(db_, kMarkServed, {r.tenant});
+      MG_RETURN_IF_ERROR(served.status());
+      MG_RETURN_IF_ERROR(served.StepDone());
       claimed = std::move(r);
       return OkStatus();
     }));
@@ -662,7 +641,7 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::RequeueExpired(
     MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
       MG_ASSIGN_OR_RETURN(
           changed,
-          QueryLocked(std::string("SELECT ") + kColumns +
+          QueryLocked(std::string("SELECT ") + kRecordColumns +
                           " FROM jobs WHERE state = ?1 AND lease_expires_ms < "
                           "?2 ORDER BY seq",
                       {StateArg(pb::RUNNING), NowUnixMs()}));
@@ -695,8 +674,7 @@ Status SqliteJobStore::RequestCancel(const std::string& id) {
 Status SqliteJobStore::AppendEvents(
     const std::vector<std::pair<std::string, pb::JobEvent>>& events) {
   if (events.empty()) return OkStatus();
-  std::map<std::string, std::vector<pb::JobEvent>> by_job;
-  for (const auto& [id, e] : events) by_job[id].push_back(e);
+  std::map<std::string, std::vector<pb::JobEvent>> by_job = EventsByJob(events);
   {
     std::lock_guard<std::mutex> lock(mu_);
     MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {

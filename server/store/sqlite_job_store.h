@@ -15,6 +15,7 @@
 #include <variant>
 #include <vector>
 
+#include "server/store/job_sql.h"
 #include "server/store/job_store.h"
 
 struct sqlite3;
@@ -70,7 +71,7 @@ class SqliteJobStore : public JobStore {
  private:
   // A prepared statement, defined in the .cc; nested so that it may bind Args.
   class Statement;
-  using Arg = std::variant<int64_t, std::string>;
+  using Arg = SqlArg;
   static constexpr auto kOtherWritersPoll = std::chrono::milliseconds(100);
 
   SqliteJobStore(sqlite3* db, std::string replica)

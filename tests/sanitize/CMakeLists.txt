@@ -42,7 +42,8 @@ set(MG_THREADED_SOURCES
   ${MG_PROTO_CC}
   ${MG_ROOT}/server/events/event_archive.cc
   ${MG_ROOT}/server/events/event_hub.cc
-  ${MG_ROOT}/server/store/quota_refusals.cc
+  ${MG_ROOT}/server/store/job_sql.cc
+  ${MG_ROOT}/server/store/quotas.cc
   ${MG_ROOT}/server/store/sqlite_job_store.cc
   ${MG_ROOT}/server/upload/upload_gate.cc
   ${MG_ROOT}/server/util/error_reason.cc

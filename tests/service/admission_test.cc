@@ -26,6 +26,23 @@ pb::JobOptions PerPixel(int resolution) {
   return mg::testing::PerPixel(10, resolution);
 }
 
+TEST(Admission, NoTimeBudgetRunsUnderTheDefaultAndNeverPastTheCap) {
+  AdmissionLimits limits;
+  pb::JobOptions o;
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 0) << "neither default nor cap";
+  limits.limit_time_budget_s = 600;
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 600) << "0 slipped past the cap";
+  limits.default_time_budget_s = 120;
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 120);
+  o.set_time_budget_s(300);
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 300) << "asked beats default";
+  o.set_time_budget_s(900);
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 600);
+  limits.default_time_budget_s = 7200;  // above the cap
+  o.set_time_budget_s(0);
+  EXPECT_EQ(EffectiveTimeBudget(o, limits), 600);
+}
+
 TEST(Admission, CapsNameTheOptionAndTheFlag) {
   AdmissionLimits limits;
   limits.limit_iterations = 100;

@@ -63,12 +63,23 @@ class JobQueueContract : public ::testing::TestWithParam<std::string> {
     EXPECT_TRUE(s.ok()) << s.status().ToString();
     return s.ok() ? std::move(s).value() : nullptr;
   }
-  void Queue(const std::string& id) {
+  void Queue(const std::string& id, const std::string& tenant = "t") {
     JobRecord r;
     r.job.set_id(id);
     r.job.set_state(pb::QUEUED);
-    r.tenant = "t";
+    r.tenant = tenant;
     ASSERT_TRUE(a_->Insert(&r).ok());
+  }
+  // Claims through `store` and returns the job's id ("" for none).
+  std::string ClaimId(JobStore* store) {
+    auto got = store->Claim(kLeaseMs);
+    EXPECT_TRUE(got.ok()) << got.status().ToString();
+    return got.ok() && got->has_value() ? (*got)->job.id() : "";
+  }
+  void Finish(JobStore* store, const std::string& id) {
+    JobRecord r = store->Get(id).value();
+    r.job.set_state(pb::SUCCEEDED);
+    ASSERT_TRUE(store->Update(r).ok()) << id;
   }
 
   std::string root_;
@@ -294,6 +305,31 @@ TEST_P(JobQueueContract, AWriteWakesTheOtherInstancesWaiters) {
   writer.join();
   EXPECT_NE(after, own) << "no wake-up for another instance's write";
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+}
+
+TEST_P(JobQueueContract, OneWorkerServesTheWaitingTenantWhenARunEnds) {
+  for (int i = 1; i <= 4; ++i) Queue("a" + std::to_string(i), "A");
+  Queue("b1", "B");  // behind A's four
+  EXPECT_EQ(ClaimId(a_.get()), "a1");
+  Finish(a_.get(), "a1");
+  // 0 running against 0: B was served less recently than A.
+  EXPECT_EQ(ClaimId(a_.get()), "b1");
+  Finish(a_.get(), "b1");
+  EXPECT_EQ(ClaimId(a_.get()), "a2");
+}
+
+TEST_P(JobQueueContract, TheTenantWithFewerRunningJobsGoesFirst) {
+  Queue("a1", "A");
+  Queue("a2", "A");
+  Queue("a3", "A");
+  Queue("b1", "B");
+  Queue("b2", "B");
+  EXPECT_EQ(ClaimId(a_.get()), "a1");
+  EXPECT_EQ(ClaimId(b_.get()), "b1");  // B has none running, A one
+  EXPECT_EQ(ClaimId(a_.get()), "a2");  // one each: A served less recently
+  EXPECT_EQ(ClaimId(b_.get()), "b2");  // A two, B one
+  EXPECT_EQ(ClaimId(a_.get()), "a3");  // only A is left
+  EXPECT_EQ(ClaimId(a_.get()), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,

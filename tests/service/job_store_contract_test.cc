@@ -44,7 +44,8 @@ class JobStoreContract : public ::testing::TestWithParam<std::string> {
       store_ = std::move(s).value();
     } else {
       MG_REQUIRE_POSTGRES(pg_);
-      auto s = server::PgJobStore::Open(pg_->NewDatabase(), "replica-a");
+      url_ = pg_->NewDatabase();
+      auto s = server::PgJobStore::Open(url_, "replica-a");
       ASSERT_TRUE(s.ok()) << s.status().ToString();
       store_ = std::move(s).value();
     }
@@ -61,7 +62,7 @@ class JobStoreContract : public ::testing::TestWithParam<std::string> {
     return r;
   }
 
-  std::string root_;
+  std::string root_, url_;
   std::unique_ptr<PostgresServer> pg_;
   std::unique_ptr<JobStore> store_;
 };
@@ -230,6 +231,35 @@ TEST_P(JobStoreContract, InsertAdmittedReturnsTheKeysHolderAndKeepsLimits) {
   JobRecord big = Record("big", "t1", pb::SUCCEEDED);
   EXPECT_EQ(store_->InsertAdmitted(&big, bytes).status().code(),
             StatusCode::kResourceExhausted);
+}
+
+TEST_P(JobStoreContract, UpdatesFromAStaleReadOrOverARunAreAborted) {
+  Insert("a", "t1");
+  JobRecord first = store_->Get("a").value();
+  JobRecord second = store_->Get("a").value();
+  first.job.set_label("first");
+  ASSERT_TRUE(store_->Update(first).ok());
+  second.job.set_state(pb::CANCELLED);
+  EXPECT_EQ(store_->Update(second).code(), StatusCode::kAborted);
+  EXPECT_EQ(store_->Get("a")->job.label(), "first");
+
+  auto claimed = store_->Claim(60'000);
+  ASSERT_TRUE(claimed.ok() && claimed->has_value());
+  JobRecord stale = store_->Get("a").value();  // RUNNING, read by a bystander
+  std::unique_ptr<JobStore> other;
+  if (GetParam() == "sqlite") {
+    auto s = server::SqliteJobStore::Open(root_ + "/jobs.db", "b");
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    other = std::move(s).value();
+  } else {
+    auto s = server::PgJobStore::Open(url_, "b");
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    other = std::move(s).value();
+  }
+  stale.job.set_state(pb::CANCELLED);
+  EXPECT_EQ(other->Update(stale).code(), StatusCode::kAborted)
+      << "a write over another server's run";
+  EXPECT_EQ(store_->Get("a")->job.state(), pb::RUNNING);
 }
 
 INSTANTIATE_TEST_SUITE_P(BothStores, JobStoreContract,

@@ -91,7 +91,7 @@ TEST_F(SqliteMigration, AnUnversionedFileKeepsItsJobsAndGainsTheQueue) {
   auto opened = server::SqliteJobStore::Open(path_);
   ASSERT_TRUE(opened.ok()) << opened.status().ToString();
   std::unique_ptr<server::SqliteJobStore> store = std::move(opened).value();
-  EXPECT_EQ(SchemaVersion(path_), 2);
+  EXPECT_EQ(SchemaVersion(path_), 3);
 
   auto done = store->Get("done");
   ASSERT_TRUE(done.ok()) << done.status().ToString();
@@ -127,7 +127,7 @@ TEST_F(SqliteMigration, AnUnversionedFileKeepsItsJobsAndGainsTheQueue) {
   auto again = server::SqliteJobStore::Open(path_);
   ASSERT_TRUE(again.ok()) << again.status().ToString();
   EXPECT_EQ((*again)->Get("waiting")->job.state(), pb::RUNNING);
-  EXPECT_EQ(SchemaVersion(path_), 2);
+  EXPECT_EQ(SchemaVersion(path_), 3);
 }
 
 TEST_F(SqliteMigration, ANewerSchemaIsRefusedNamingBothVersions) {
