@@ -6,7 +6,7 @@
 #include <thread>
 
 #include "core/engine/device.h"
-#include "server/jobs/admission.h"
+#include "server/util/job_memory.h"
 
 namespace mg::server {
 

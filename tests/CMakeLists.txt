@@ -76,3 +76,16 @@ endforeach()
 add_test(NAME MutationList.EveryEntryAppliesAndNamesRealTests
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/mutate --check
                  ${CMAKE_BINARY_DIR})
+
+# server/ includes point down the layers docs/architecture.md draws; the
+# fixture's upward include shows that the check names one.
+add_test(NAME Layering.ServerIncludesPointDown
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers
+                 ${CMAKE_SOURCE_DIR})
+add_test(NAME Layering.AnUpwardIncludeIsNamed
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers
+                 ${CMAKE_SOURCE_DIR}/tests/fixtures/upward_include
+                 ${CMAKE_SOURCE_DIR}/docs/architecture.md)
+set_tests_properties(Layering.AnUpwardIncludeIsNamed PROPERTIES
+  PASS_REGULAR_EXPRESSION
+  "server/util/upward.h:4: includes server/jobs/scheduler.h: util \\(layer 0\\) may not include jobs \\(layer 4\\), up")

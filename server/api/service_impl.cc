@@ -18,16 +18,16 @@
 #include "server/api/request_hash.h"
 #include "server/api/server_info.h"
 #include "server/api/store_watch.h"
-#include "server/app/logging.h"
 #include "server/jobs/cache_key.h"
 #include "server/jobs/job_options.h"
-#include "server/jobs/job_paths.h"
 #include "server/metrics/upload_in_flight.h"
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
 #include "server/util/error_reason.h"
 #include "server/util/files.h"
+#include "server/util/job_paths.h"
+#include "server/util/logging.h"
 
 namespace mg::server {
 

@@ -21,7 +21,6 @@
 #include "server/api/service_impl.h"
 #include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
-#include "server/app/logging.h"
 #include "server/events/event_archive.h"
 #include "server/events/event_hub.h"
 #include "server/events/event_log.h"
@@ -34,6 +33,7 @@
 #include "server/upload/upload_receiver.h"
 #include "server/util/clock.h"
 #include "server/util/files.h"
+#include "server/util/logging.h"
 
 namespace mg::server {
 

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "server/jobs/job_paths.h"
 #include "server/util/files.h"
+#include "server/util/job_paths.h"
 
 namespace mg::server {
 

@@ -12,6 +12,7 @@
 #include "core/engine/status.h"
 #include "materialgan/v1/materialgan.pb.h"
 #include "server/config.h"
+#include "server/util/job_memory.h"
 
 namespace mg::server {
 
@@ -54,13 +55,6 @@ Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
 // past it. 0 only when there is neither default nor cap.
 double EffectiveTimeBudget(const pb::JobOptions& options,
                            const AdmissionLimits& limits);
-
-// The default --max-job-memory: a safe share of the least of the cgroup's
-// memory limit, the address space left under RLIMIT_AS and physical RAM
-// (LibTorch threads and glibc arenas reserve address space beyond what is
-// resident; the share leaves room for that), split between `workers`, so
-// that jobs running at once fit together.
-int64_t DefaultJobMemoryBytes(int workers);
 
 // "1.5 GiB".
 std::string FormatBytes(double bytes);

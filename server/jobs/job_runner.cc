@@ -20,11 +20,11 @@
 #include "core/io/relit_preview.h"
 #include "core/io/result_writer.h"
 #include "server/jobs/job_options.h"
-#include "server/jobs/job_paths.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/result_summary.h"
 #include "server/upload/image_header.h"
 #include "server/util/files.h"
+#include "server/util/job_paths.h"
 
 namespace mg::server {
 

@@ -7,12 +7,10 @@
 #include <filesystem>
 
 #include "core/engine/catch_all.h"
-#include "server/app/logging.h"
 #include "server/jobs/admission.h"
 #include "server/jobs/cache_key.h"
 #include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
-#include "server/jobs/job_paths.h"
 #include "server/jobs/job_progress.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
@@ -20,6 +18,8 @@
 #include "server/util/clock.h"
 #include "server/util/error_reason.h"
 #include "server/util/files.h"
+#include "server/util/job_paths.h"
+#include "server/util/logging.h"
 
 namespace mg::server {
 

@@ -1,4 +1,4 @@
-#include "server/app/logging.h"
+#include "server/util/logging.h"
 
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
