@@ -14,7 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class FairShare : public ::testing::TestWithParam<std::string> {
+class FairClaims : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
     root_ = MakeTempDir("mg-fair-");
@@ -67,7 +67,7 @@ class FairShare : public ::testing::TestWithParam<std::string> {
   std::unique_ptr<pb::MaterialGan::Stub> stub_;
 };
 
-TEST_P(FairShare, ASmallJobBehindAnotherTenantsLongOnesRunsNext) {
+TEST_P(FairClaims, ASmallJobBehindAnotherTenantsLongOnesRunsNext) {
   // Four runs that would take hours; in a FIFO queue they hold bob back.
   std::vector<pb::Job> long_jobs;
   for (int i = 0; i < 4; ++i)
@@ -89,7 +89,7 @@ TEST_P(FairShare, ASmallJobBehindAnotherTenantsLongOnesRunsNext) {
   for (const pb::Job& j : long_jobs) Cancel(j.id(), "alice-token");
 }
 
-INSTANTIATE_TEST_SUITE_P(BothStores, FairShare,
+INSTANTIATE_TEST_SUITE_P(BothStores, FairClaims,
                          ::testing::Values("sqlite", "postgresql"));
 
 }  // namespace
