@@ -110,6 +110,11 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
       "bytes a job may need at its estimated peak (0: 70% of the least of "
       "the cgroup limit, free address space and RAM, split between workers)")
       ->check(CLI::NonNegativeNumber);
+  Add(app, "max-job-device-memory", c.max_job_device_memory,
+      "with --device cuda: GPU bytes a job's fit may need at its estimated "
+      "peak (0: 70% of the smallest GPU's memory, split between the workers "
+      "sharing a GPU)")
+      ->check(CLI::NonNegativeNumber);
   Add(app, "limit-iterations", c.limit_iterations,
       "cap on options.iterations, max_iterations, refine_iterations (0: none)")
       ->check(CLI::NonNegativeNumber);
@@ -133,8 +138,12 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   }
   // Refused here, before anything is loaded: a CUDA request on a CPU-only
   // build fails at start-up, not at the first job.
-  if (auto devices = DevicesFor(c.device); !devices.ok())
-    return devices.status();
+  auto devices = DevicesFor(c.device);
+  if (!devices.ok()) return devices.status();
+  if (c.max_job_device_memory > 0 && devices->front().is_cpu()) {
+    return InvalidArgumentError(
+        "--max-job-device-memory prices GPU memory; it needs --device cuda");
+  }
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgumentError("--tls-cert and --tls-key go together");
   }

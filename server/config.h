@@ -53,6 +53,7 @@ struct ServerConfig {
   double checkpoint_seconds = 2;       // progress marks while optimising
   int preview_resolution = 512;        // preview.png and turntable frames
   int64_t max_job_memory = 0;          // bytes; 0: DefaultJobMemoryBytes()
+  int64_t max_job_device_memory = 0;   // GPU bytes; 0: a share of the GPU's
   int limit_iterations = 1000000;      // 0: no cap
   int limit_resolution = 4096;         // 0: no cap
   double limit_time_budget_s = 86400;  // 0: no cap

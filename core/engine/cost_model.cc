@@ -68,6 +68,7 @@ CostEstimate EstimateCost(const CostInput& in) {
   const double photos =
       kPhotoPixelBytes * double(in.views) * Square(double(in.photo_side));
   e.peak_bytes = static_cast<int64_t>(kFixedBytes + photos + peak_stage);
+  e.fit_bytes = static_cast<int64_t>(peak_stage);
   if (e.peak_stage.empty() || photos > peak_stage) e.peak_stage = "decode";
   return e;
 }

@@ -35,6 +35,9 @@ struct CostInput {
 struct CostEstimate {
   int64_t peak_bytes = 0;  // resident memory above an idle server
   std::string peak_stage;  // the stage that sets the peak
+  // Of peak_bytes, the peak stage's tensors: what lives on the job's device
+  // (a GPU's memory for a CUDA job); photos and the rest stay on the host.
+  int64_t fit_bytes = 0;
   // Work in view-pixel steps: sum over stages of steps x batch x fitted
   // views x resolution^2 (what step time grows with).
   double work = 0;

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <limits>
 
+#include "core/engine/device.h"
+#include "core/engine/device_memory.h"
 #include "server/jobs/job_options.h"
 #include "server/upload/image_header.h"
 #include "server/util/error_reason.h"
@@ -72,6 +74,25 @@ Status OverCap(const std::string& option, int64_t value, int64_t cap,
                  std::move(metadata));
 }
 
+// RESOURCE_EXHAUSTED: the job would need `need` bytes (`what`) over
+// `limit`, which `flag` sets.
+Status MemoryRefusal(int64_t need, const std::string& what,
+                     const CostEstimate& cost, const CaptureShape& shape,
+                     int64_t limit, const std::string& flag) {
+  return Refusal(
+      Reason::kJobMemory,
+      "the job would need about " + FormatBytes(need) + " " + what +
+          " (stage " + cost.peak_stage + ", " + std::to_string(shape.views) +
+          " views" +
+          (shape.photo_side > 0
+               ? " of " + std::to_string(shape.photo_side) + " px"
+               : "") +
+          "; options.working_resolution and options.refine_resolutions "
+          "set it), over this server's limit of " +
+          FormatBytes(limit) + " per job (" + flag + "); use lower resolutions",
+      LimitMetadata(flag, limit, need));
+}
+
 }  // namespace
 
 std::string FormatBytes(double bytes) {
@@ -87,9 +108,29 @@ int64_t DefaultJobMemoryBytes(int workers) {
                               std::max(1, workers));
 }
 
+int64_t DefaultJobDeviceMemoryBytes(const std::string& device, int workers) {
+  auto devices = DevicesFor(device);
+  if (!devices.ok() || devices->empty() || !devices->front().is_cuda()) {
+    return 0;
+  }
+  int64_t smallest = kUnlimited;
+  for (const torch::Device& d : *devices) {
+    smallest = std::min(smallest, DeviceMemoryOf(d).total_bytes);
+  }
+  if (smallest <= 0 || smallest == kUnlimited) return 0;
+  const int64_t gpus = static_cast<int64_t>(devices->size());
+  const int64_t sharing = (std::max(1, workers) + gpus - 1) / gpus;
+  return static_cast<int64_t>(kSafeShare * static_cast<double>(smallest) /
+                              static_cast<double>(sharing));
+}
+
 AdmissionLimits AdmissionLimitsFor(const ServerConfig& c) {
   AdmissionLimits limits;
   limits.max_job_memory = c.max_job_memory;
+  limits.max_job_device_memory =
+      c.max_job_device_memory > 0
+          ? c.max_job_device_memory
+          : DefaultJobDeviceMemoryBytes(c.device, c.workers);
   limits.limit_iterations = c.limit_iterations;
   limits.limit_resolution = c.limit_resolution;
   limits.limit_time_budget_s = c.limit_time_budget_s;
@@ -172,24 +213,20 @@ Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
                     {"value", std::to_string(options.time_budget_s())},
                     {"field", "options.time_budget_s"}});
   }
-  if (limits.max_job_memory > 0) {
-    const CostEstimate cost = EstimateJobCost(options, shape, model);
-    if (cost.peak_bytes > limits.max_job_memory) {
-      return Refusal(
-          Reason::kJobMemory,
-          "the job would need about " + FormatBytes(cost.peak_bytes) +
-              " of memory at its peak (stage " + cost.peak_stage + ", " +
-              std::to_string(shape.views) + " views" +
-              (shape.photo_side > 0
-                   ? " of " + std::to_string(shape.photo_side) + " px"
-                   : "") +
-              "; options.working_resolution and options.refine_resolutions "
-              "set it), over this server's limit of " +
-              FormatBytes(limits.max_job_memory) +
-              " per job (--max-job-memory); use lower resolutions",
-          LimitMetadata("--max-job-memory", limits.max_job_memory,
-                        cost.peak_bytes));
-    }
+  const CostEstimate cost = EstimateJobCost(options, shape, model);
+  const bool on_device = limits.max_job_device_memory > 0;
+  if (on_device && cost.fit_bytes > limits.max_job_device_memory) {
+    return MemoryRefusal(cost.fit_bytes, "of GPU memory for its fit", cost,
+                         shape, limits.max_job_device_memory,
+                         "--max-job-device-memory");
+  }
+  // On a GPU the fit's tensors leave the host: it holds the rest.
+  const int64_t host_bytes =
+      on_device ? cost.peak_bytes - cost.fit_bytes : cost.peak_bytes;
+  if (limits.max_job_memory > 0 && host_bytes > limits.max_job_memory) {
+    return MemoryRefusal(
+        host_bytes, on_device ? "of host memory" : "of memory at its peak",
+        cost, shape, limits.max_job_memory, "--max-job-memory");
   }
   return OkStatus();
 }

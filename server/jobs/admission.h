@@ -18,13 +18,17 @@ namespace mg::server {
 namespace pb = ::materialgan::v1;
 
 struct AdmissionLimits {
-  int64_t max_job_memory = 0;      // bytes of estimated peak per job
+  int64_t max_job_memory = 0;  // bytes of estimated peak per job
+  // Bytes of the fit's tensors per job on a GPU (CostEstimate::fit_bytes);
+  // 0: jobs run on the host, and max_job_memory prices the whole peak.
+  int64_t max_job_device_memory = 0;
   int limit_iterations = 0;        // main, max and refine steps; 0: no cap
   int limit_resolution = 0;        // working and refine sides; 0: no cap
   double limit_time_budget_s = 0;  // options.time_budget_s; 0: no cap
 };
 
-// The limits of `config` (its --max-job-memory is set by then).
+// The limits of `config` (its --max-job-memory is set by then; a CUDA
+// server's --max-job-device-memory defaults to DefaultJobDeviceMemoryBytes).
 AdmissionLimits AdmissionLimitsFor(const ServerConfig& config);
 
 // What the estimate needs of the capture. Raw photos are counted at the
@@ -53,6 +57,12 @@ Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
 // resident; the share leaves room for that), split between `workers`, so
 // that jobs running at once fit together.
 int64_t DefaultJobMemoryBytes(int workers);
+
+// The default --max-job-device-memory of a server on `device` (cuda,
+// cuda:N) with `workers`: the safe share of the smallest GPU's memory, split
+// between the workers that share a GPU. 0 for the CPU, or when LibTorch
+// cannot tell the GPU's memory.
+int64_t DefaultJobDeviceMemoryBytes(const std::string& device, int workers);
 
 // "1.5 GiB".
 std::string FormatBytes(double bytes);

@@ -3,7 +3,7 @@
 
   check_deploy.py SOURCE_DIR CHECK [ARGS...]
 
-CHECK is one of: dockerfile, kubernetes, compose, promql, conventions,
+CHECK is one of: dockerfile [DOCKERFILE], kubernetes, compose, promql, conventions,
 live METRICS_FILE, runtime-packages BINARY... Prints one line per problem
 and exits 1 if any.
 The contract (flags, ports, paths, metrics) is tests/deploy/contract.json.
@@ -80,9 +80,9 @@ def run_filter(command, file):
 
 
 # -------------------------------------------------------------- dockerfile
-def dockerfile_instructions():
+def dockerfile_instructions(file):
     """[(stage_name, INSTRUCTION, arguments)] with continuations joined."""
-    text = open(path("Dockerfile")).read()
+    text = open(file).read()
     logical, current = [], ""
     for line in text.splitlines():
         if not current and (line.lstrip().startswith("#") or not line.strip()):
@@ -150,8 +150,9 @@ def dockerignore_excludes(relative):
     return excluded
 
 
-def check_dockerfile():
-    steps = dockerfile_instructions()
+def check_dockerfile(file=None):
+    """FILE: a Dockerfile to check instead of the repository's."""
+    steps = dockerfile_instructions(file or path("Dockerfile"))
     args = {}
     for _, keyword, rest in steps:
         if keyword == "ARG" and "=" in rest:
@@ -159,24 +160,50 @@ def check_dockerfile():
             args.setdefault(name.strip(), value.strip())
     stages = [s for s in dict.fromkeys(stage for stage, _, _ in steps) if s]
     expect(len(stages) >= 2, "Dockerfile: expected a multi-stage build")
+    parent = {}
     for stage, keyword, rest in steps:
         if keyword != "FROM":
             continue
         image = re.sub(r"\$\{(\w+)\}", lambda m: args.get(m.group(1), ""),
                        rest.split()[0])
+        if image in parent:
+            parent[stage] = image  # an earlier stage
+            continue
+        parent[stage] = None
         expect(image == CONTRACT["base_image"],
                f"Dockerfile: stage {stage} is FROM {image}, expected {CONTRACT['base_image']}")
-    build, runtime = stages[0], stages[-1]
+
+    def lineage(name):
+        chain = []
+        while name:
+            chain.insert(0, name)
+            name = parent.get(name)
+        return chain
 
     def stage_steps(name, kind):
-        return [rest for stage, keyword, rest in steps if stage == name and keyword == kind]
+        """The KIND instructions of stage NAME and the stages it is FROM."""
+        chain = lineage(name)
+        return [rest for stage, keyword, rest in steps if stage in chain and keyword == kind]
 
-    # Build stage: the package list comes from scripts/packages.txt itself.
+    expect("build" in stages, "Dockerfile: no stage named build")
+    runtime = stages[-1]
+    check_build_stage(stage_steps)
+    check_runtime_stage(stage_steps, "build", runtime, "build")
+    expect(not any("cuda" in s for s in lineage(runtime)),
+           f"Dockerfile: the default image (last stage {runtime}) must not need a CUDA stage")
+    if expect("runtime-cuda" in stages, "Dockerfile: no runtime-cuda stage for GPU nodes"):
+        check_runtime_stage(stage_steps, "build-cuda", "runtime-cuda", "build-cuda")
+        check_cuda_stages(stage_steps, lineage)
+    check_build_context()
+
+
+def check_build_stage(stage_steps):
+    """The build's package list comes from scripts/packages.txt itself."""
     wanted = package_list()
-    copies = [c.split() for c in stage_steps(build, "COPY")]
+    copies = [c.split() for c in stage_steps("build", "COPY")]
     packages_dest = next((c[-1] for c in copies if c[:1] == ["scripts/packages.txt"]), None)
     if expect(packages_dest, "Dockerfile: build stage does not COPY scripts/packages.txt"):
-        runs = " ; ".join(stage_steps(build, "RUN"))
+        runs = " ; ".join(stage_steps("build", "RUN"))
         match = re.search(r"(grep\s.*?)\s+" + re.escape(packages_dest) +
                           r"\s*>\s*([^\s;]+)", runs)
         if expect(match, "Dockerfile: no 'grep ... packages.txt > LIST' in the build stage"):
@@ -194,25 +221,29 @@ def check_dockerfile():
         expect(run_filter(setup_filter.group(1), path("scripts/packages.txt")) == wanted,
                "scripts/setup filters packages.txt differently from the Dockerfile")
 
-    # Runtime stage: only the derived runtime list, copied from the build.
+
+def check_runtime_stage(stage_steps, build, runtime, build_dir):
+    """RUNTIME installs only the packages derived in BUILD, copies its
+    binaries from BUILD_DIR under /src and keeps the image contract."""
     runtime_runs = " ; ".join(stage_steps(runtime, "RUN"))
     runtime_copies = [c.split() for c in stage_steps(runtime, "COPY")]
     derived = re.search(r"deploy/docker/runtime-packages\.sh\s+([^>;]*)>\s*([^\s;]+)",
                         " ; ".join(stage_steps(build, "RUN")))
     binaries = []
-    if expect(derived, "Dockerfile: build stage does not run deploy/docker/runtime-packages.sh"):
+    if expect(derived, f"Dockerfile: stage {build} does not run deploy/docker/runtime-packages.sh"):
         binaries = derived.group(1).split()
         listed = derived.group(2)
         expect(any(c[0] == "--from=" + build and listed in c[1:-1] for c in runtime_copies),
-               f"Dockerfile: runtime stage does not copy {listed} from the build stage")
+               f"Dockerfile: stage {runtime} does not copy {listed} from {build}")
         installs = re.findall(r"apt-get\s+install", runtime_runs)
         expect(len(installs) == 1 and re.search(
             r"xargs\s+-a\s+" + re.escape(listed) + r"\s+apt-get\s+install\s", runtime_runs),
-            "Dockerfile: the runtime stage must install only the derived list")
+            f"Dockerfile: stage {runtime} must install only the derived list")
         for binary in binaries:
-            expect(binary.startswith("build/"),
-                   f"Dockerfile: runtime-packages.sh reads {binary}, not a build/ output")
-    expected_binaries = {"build/" + CONTRACT["server_binary"], "build/" + CONTRACT["client_binary"]}
+            expect(binary.startswith(build_dir + "/"),
+                   f"Dockerfile: runtime-packages.sh reads {binary}, not a {build_dir}/ output")
+    expected_binaries = {f"{build_dir}/" + CONTRACT["server_binary"],
+                         f"{build_dir}/" + CONTRACT["client_binary"]}
     expect(set(binaries) == expected_binaries,
            f"Dockerfile: runtime packages derive from {binaries}, expected {expected_binaries}")
     workdir = (stage_steps(build, "WORKDIR") or ["/"])[-1]
@@ -224,12 +255,12 @@ def check_dockerfile():
                 expect(c[-1].rstrip("/") in ("/usr/local/bin", "/usr/bin"),
                        "Dockerfile: binaries must land in a folder on PATH")
     expect(expected_binaries <= copied,
-           f"Dockerfile: runtime stage copies {copied}, needs {expected_binaries}")
+           f"Dockerfile: stage {runtime} copies {copied}, needs {expected_binaries}")
     build_runs = " ".join(stage_steps(build, "RUN"))
     expect(re.search(r"--target\s+mgserver\s+mgclient", build_runs),
-           "Dockerfile: the build stage must build the mgserver and mgclient targets")
-    expect(re.search(r"-B\s+(/src/)?build\b", build_runs) and workdir == "/src",
-           "Dockerfile: build folder must be /src/build (paths above depend on it)")
+           f"Dockerfile: stage {build} must build the mgserver and mgclient targets")
+    expect(re.search(rf"-B\s+(/src/)?{build_dir}\b", build_runs) and workdir == "/src",
+           f"Dockerfile: build folder must be /src/{build_dir} (paths above depend on it)")
 
     # User, volumes, ports, health check, entry point.
     user = CONTRACT["user"]
@@ -237,7 +268,7 @@ def check_dockerfile():
            f"Dockerfile: no useradd of {user['name']} with uid {user['uid']}")
     users = stage_steps(runtime, "USER")
     expect(users and users[-1].split(":")[0] in (str(user["uid"]), user["name"]),
-           f"Dockerfile: runtime stage must end as USER {user['uid']}")
+           f"Dockerfile: stage {runtime} must end as USER {user['uid']}")
     expect(users and users[-1].split(":")[0] == str(user["uid"]),
            "Dockerfile: USER must be numeric so runAsNonRoot can verify it")
     volumes = [v for rest in stage_steps(runtime, "VOLUME") for v in exec_form(rest, "VOLUME")]
@@ -260,7 +291,44 @@ def check_dockerfile():
     expect(not cmd or exec_form(cmd[-1], "CMD") == [],
            "Dockerfile: CMD must stay empty so arguments append to the entry point")
 
-    # Build context: what the Dockerfile copies and CMake needs is not ignored.
+
+def env_values(stage_steps, stage):
+    """ENV NAME=VALUE pairs of STAGE and its parents."""
+    values = {}
+    for rest in stage_steps(stage, "ENV"):
+        for item in shlex.split(rest):
+            name, _, value = item.partition("=")
+            values[name] = value
+    return values
+
+
+def check_cuda_stages(stage_steps, lineage):
+    """build-cuda configures against the libtorch build context, and
+    runtime-cuda copies its libraries and runs on the GPU by default."""
+    runs = " ".join(stage_steps("build-cuda", "RUN"))
+    copies = [c.split() for c in stage_steps("build-cuda", "COPY")]
+    libtorch = next((c[-1] for c in copies if c[0] == "--from=libtorch"), None)
+    if expect(libtorch, "Dockerfile: build-cuda does not COPY --from=libtorch (the build context)"):
+        expect(re.search(r"-DCMAKE_PREFIX_PATH=" + re.escape(libtorch) + r"\b", runs),
+               f"Dockerfile: build-cuda must configure with -DCMAKE_PREFIX_PATH={libtorch}")
+        expect(re.search(r"MG_COPIED_LIBRARY_DIRS=" + re.escape(libtorch) + r"/lib\b", runs),
+               "Dockerfile: build-cuda's runtime-packages.sh must skip LibTorch's own libraries")
+        runtime_copies = [c.split() for c in stage_steps("runtime-cuda", "COPY")]
+        expect(any(c[0] == "--from=build-cuda" and c[1:] == [libtorch + "/lib", libtorch + "/lib"]
+                   for c in runtime_copies),
+               f"Dockerfile: runtime-cuda must copy {libtorch}/lib from build-cuda")
+        env = env_values(stage_steps, "runtime-cuda")
+        expect(libtorch + "/lib" in env.get("LD_LIBRARY_PATH", "").split(":"),
+               f"Dockerfile: runtime-cuda needs {libtorch}/lib on LD_LIBRARY_PATH")
+        expect(env.get("MG_DEVICE") == "cuda", "Dockerfile: runtime-cuda must set MG_DEVICE=cuda")
+        expect("compute" in env.get("NVIDIA_DRIVER_CAPABILITIES", "").split(","),
+               "Dockerfile: runtime-cuda needs NVIDIA_DRIVER_CAPABILITIES with compute")
+    expect(lineage("runtime-cuda")[:-1] == lineage("runtime")[:-1],
+           "Dockerfile: runtime-cuda and runtime must share one base (one image contract)")
+
+
+def check_build_context():
+    """What the Dockerfile copies and CMake needs is not ignored."""
     needed = ["CMakeLists.txt", "scripts/packages.txt", "deploy/docker/runtime-packages.sh"]
     needed += re.findall(r"add_subdirectory\((\w+)\)", open(path("CMakeLists.txt")).read())
     for relative in needed:
@@ -801,7 +869,8 @@ SCALE_OUT_SHARED = ["configmap.yaml", "secret.yaml", "pvc-models.yaml", "service
 
 def manifest_sets():
     """(name, objects, pinned images) of each deployable set of manifests:
-    deploy/kubernetes and deploy/kubernetes/scale-out with what it shares."""
+    deploy/kubernetes, deploy/kubernetes/scale-out with what it shares and
+    the GPU overlay deploy/kubernetes-gpu."""
     def kustomized(folder, only=None):
         kustomization = load_yaml_all(os.path.join(folder, "kustomization.yaml"))[0]
         resources = [r for r in kustomization.get("resources", []) if only is None or r in only]
@@ -820,8 +889,75 @@ def manifest_sets():
     for name in SCALE_OUT_SHARED:
         expect(f"deploy/kubernetes/{name}" in instructions,
                f"scale-out/deployment.yaml: the apply instructions omit {name}")
+    gpu_objects, gpu_images = gpu_overlay(single_objects, single_images)
     return [("deploy/kubernetes", single_objects, single_images),
-            ("deploy/kubernetes/scale-out", own + shared, scale_images)]
+            ("deploy/kubernetes/scale-out", own + shared, scale_images),
+            (GPU_SET, gpu_objects, gpu_images)]
+
+
+GPU_SET = "deploy/kubernetes-gpu"
+
+
+def json_patch(document, operations):
+    """DOCUMENT with the RFC 6902 add/replace OPERATIONS applied (all that
+    the overlays use); a path that does not resolve is a problem."""
+    document = json.loads(json.dumps(document))
+    for op in operations:
+        keys = [k.replace("~1", "/").replace("~0", "~") for k in op["path"].split("/")[1:]]
+        if not expect(op["op"] in ("add", "replace"),
+                      f"{GPU_SET}: patch op {op['op']} is not checked here"):
+            continue
+        node = document
+        for key in keys[:-1]:
+            node = node[int(key)] if isinstance(node, list) else node.setdefault(key, {})
+        if isinstance(node, list):
+            node.insert(int(keys[-1]), op["value"])
+        else:
+            node[keys[-1]] = op["value"]
+    return document
+
+
+def gpu_overlay(base_objects, base_images):
+    """The GPU overlay's objects: deploy/kubernetes with its patches and
+    images applied, as kubectl apply -k would."""
+    folder = path(GPU_SET)
+    kustomization = load_yaml_all(os.path.join(folder, "kustomization.yaml"))[0]
+    expect(kustomization.get("resources") == ["../kubernetes"],
+           f"{GPU_SET}/kustomization.yaml: resources must be the single-replica set ../kubernetes")
+    objects = []
+    for d in base_objects:
+        for patch in kustomization.get("patches", []):
+            target = patch.get("target", {})
+            if d.get("kind") == target.get("kind") and d["metadata"]["name"] == target.get("name"):
+                d = dict(json_patch(d, yaml.safe_load(patch["patch"])),
+                         _file="kustomization.yaml")
+        objects.append(d)
+    images = dict(base_images)
+    images.update({i["name"]: i for i in kustomization.get("images", [])})
+    check_gpu_workload(objects, images)
+    return objects, images
+
+
+def check_gpu_workload(objects, images):
+    """The GPU set runs the CUDA image (the Dockerfile's runtime-cuda target,
+    tagged -cuda) on whole GPUs of the NVIDIA device plugin, and tolerates
+    the GPU nodes' taint."""
+    servers = [d for d in objects if d.get("kind") == "Deployment" and
+               d["metadata"]["name"] == "mgserve"]
+    if not expect(len(servers) == 1, f"{GPU_SET}: no Deployment mgserve"):
+        return
+    pod = servers[0]["spec"]["template"]["spec"]
+    resources = pod["containers"][0].get("resources", {})
+    gpus = resources.get("limits", {}).get("nvidia.com/gpu")
+    expect(isinstance(gpus, int) and gpus >= 1,
+           f"{GPU_SET}: mgserver needs a whole nvidia.com/gpu limit, got {gpus}")
+    expect(resources.get("requests", {}).get("nvidia.com/gpu") in (None, gpus),
+           f"{GPU_SET}: the nvidia.com/gpu request must equal the limit")
+    expect(any(t.get("key") == "nvidia.com/gpu" for t in pod.get("tolerations", [])),
+           f"{GPU_SET}: mgserver must tolerate the nvidia.com/gpu taint")
+    tag = images.get("mgserve", {}).get("newTag", "")
+    expect(tag.endswith("-cuda"),
+           f"{GPU_SET}/kustomization.yaml: mgserve's tag {tag!r} must name the CUDA image (-cuda)")
 
 
 def check_pod_security(where, pod):
@@ -1021,7 +1157,7 @@ def main():
         print(__doc__, file=sys.stderr)
         return 2
     check, rest = sys.argv[2], sys.argv[3:]
-    checks = {"dockerfile": check_dockerfile, "kubernetes": check_kubernetes,
+    checks = {"dockerfile": lambda: check_dockerfile(*rest[:1]), "kubernetes": check_kubernetes,
               "compose": check_compose, "promql": check_promql,
               "conventions": check_conventions,
               "live": lambda: check_live(rest[0]),

@@ -1,11 +1,11 @@
 // The deployment conventions (check_deploy.py conventions), for the
-// single-replica and the scale-out manifests alike: requests = limits, as
-// docs/deploy.md's table says, a PodDisruptionBudget, a pinned image through
-// kustomize, no service account token, the Pod Security Standards'
-// restricted profile, a NetworkPolicy (gRPC open and metrics for Prometheus;
-// PostgreSQL for the replicas only); compose services with limits, no
-// capabilities, no-new-privileges and health-gated start. The repository
-// passes; a copy with one convention broken fails, naming it.
+// single-replica, the scale-out and the GPU manifests alike: requests =
+// limits, as docs/deploy.md's table says, a PodDisruptionBudget, a pinned
+// image through kustomize, no service account token, the Pod Security
+// Standards' restricted profile, a NetworkPolicy (gRPC open and metrics for
+// Prometheus; PostgreSQL for the replicas only); compose services with
+// limits, no capabilities, no-new-privileges and health-gated start. The
+// repository passes; a copy with one convention broken fails, naming it.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -127,6 +127,32 @@ TEST(DeployConventions, ScaleOutFollowsThemToo) {
   ExpectFailure(CheckBroken(dir + "deployment.yaml",
                             "-f deploy/kubernetes/networkpolicy.yaml", ""),
                 "apply instructions omit networkpolicy.yaml");
+}
+
+// The GPU overlay is rendered (its patches applied to deploy/kubernetes)
+// and must still ask for whole GPUs on the CUDA image.
+TEST(DeployConventions, GpuOverlayRunsTheCudaImageOnWholeGpus) {
+  const std::string file = "deploy/kubernetes-gpu/kustomization.yaml";
+  ExpectFailure(
+      CheckBroken(file, "newTag: \"0.1.0-cuda\"", "newTag: \"0.1.0\""),
+      "must name the CUDA image (-cuda)");
+  ExpectFailure(CheckBroken(file, "          - key: nvidia.com/gpu\n",
+                            "          - key: example.com/other\n"),
+                "must tolerate the nvidia.com/gpu taint");
+  ExpectFailure(
+      CheckBroken(file, "resources/limits/nvidia.com~1gpu\n        value: 1\n",
+                  "resources/limits/nvidia.com~1gpu\n        value: 0\n"),
+      "needs a whole nvidia.com/gpu limit");
+  ExpectFailure(
+      CheckBroken(file,
+                  "resources/requests/nvidia.com~1gpu\n        value: 1\n",
+                  "resources/requests/nvidia.com~1gpu\n        value: 2\n"),
+      "request must equal the limit");
+  // The base's conventions hold in the overlay too.
+  ExpectFailure(CheckBroken("deploy/kubernetes/deployment.yaml",
+                            "      automountServiceAccountToken: false\n", ""),
+                "deploy/kubernetes-gpu: Deployment mgserve: "
+                "automountServiceAccountToken must be false");
 }
 
 TEST(DeployConventions, DocumentedResourcesMatchTheManifests) {

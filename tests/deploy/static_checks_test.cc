@@ -17,6 +17,51 @@ TEST(DeployStatic, DockerfileInstallsThePackageListAndFollowsTheContract) {
   ExpectSuccess(Check("dockerfile"));
 }
 
+// Checks a copy of the Dockerfile with `from` replaced by `to`.
+CommandResult CheckBrokenDockerfile(const std::string& from,
+                                    const std::string& to) {
+  TempDir dir;
+  std::string text = ReadFile(SourcePath("Dockerfile"));
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from << " not in the Dockerfile";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  WriteFile(dir.path() + "/Dockerfile", text);
+  return Check("dockerfile", {dir.path() + "/Dockerfile"});
+}
+
+void ExpectProblem(const CommandResult& result, const std::string& message) {
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find(message), std::string::npos) << result.output;
+}
+
+// The GPU image (docs/deploy.md, "GPU nodes"): a target of its own that the
+// default build never needs, on the CUDA LibTorch of a build context, with
+// the CPU image's contract.
+TEST(DeployStatic, GpuImageIsItsOwnTargetOnTheCudaLibTorch) {
+  ExpectProblem(CheckBrokenDockerfile("FROM runtime-base AS runtime\n",
+                                      "FROM runtime-cuda AS runtime\n"),
+                "must not need a CUDA stage");
+  ExpectProblem(
+      CheckBrokenDockerfile("    MG_COPIED_LIBRARY_DIRS=/opt/libtorch/lib \\\n",
+                            "    "),
+      "must skip LibTorch's own libraries");
+  ExpectProblem(
+      CheckBrokenDockerfile("      -DCMAKE_PREFIX_PATH=/opt/libtorch \\\n", ""),
+      "-DCMAKE_PREFIX_PATH=/opt/libtorch");
+  ExpectProblem(
+      CheckBrokenDockerfile("    MG_DEVICE=cuda\n", "    MG_DEVICE=cpu\n"),
+      "MG_DEVICE=cuda");
+  ExpectProblem(CheckBrokenDockerfile("FROM runtime-base AS runtime-cuda\n",
+                                      "FROM ${BASE_IMAGE} AS runtime-cuda\n"),
+                "share one base");
+  ExpectProblem(CheckBrokenDockerfile(
+                    "COPY --from=build-cuda /src/build-cuda/server/mgserver "
+                    "/src/build-cuda/client/mgclient",
+                    "COPY --from=build /src/build/server/mgserver "
+                    "/src/build/client/mgclient"),
+                "stage runtime-cuda copies");
+}
+
 TEST(DeployStatic, KubernetesManifestsAgreeWithTheServerAndImage) {
   ExpectSuccess(Check("kubernetes"));
 }

@@ -98,5 +98,19 @@ TEST(DeviceCli, EveryToolRefusesCudaOnACpuOnlyBuildAtStartUp) {
   }
 }
 
+// GPU memory is priced only for a GPU server: on the CPU the flag would
+// silently do nothing.
+TEST(DeviceCli, ServerRefusesADeviceMemoryLimitWithoutAGpu) {
+  const std::string out = Scratch("device-memory");
+  const Ran r = RunShell("timeout 60 " + Tool("server/mgserver") + " --data " +
+                         out + " --listen 127.0.0.1:0 --metrics-listen off " +
+                         "--max-job-device-memory 1000000000");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("--max-job-device-memory"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("--device cuda"), std::string::npos) << r.output;
+  EXPECT_LT(r.seconds, kStartUpSeconds) << r.output;
+}
+
 }  // namespace
 }  // namespace mg

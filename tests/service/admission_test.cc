@@ -84,6 +84,40 @@ TEST(Admission, MemoryLimitRefusesWhatCannotFit) {
             EstimateJobCost(fits, {7, 1024}, nullptr).peak_bytes);
 }
 
+// On a GPU (max_job_device_memory set) the fit's tensors are priced
+// against the GPU's memory and leave the host, which keeps the photos.
+TEST(Admission, GpuJobsPriceTheFitOnTheDeviceAndTheRestOnTheHost) {
+  const CaptureShape shape{7, 1024};
+  pb::JobOptions job = PerPixel(1024);
+  const CostEstimate cost = EstimateJobCost(job, shape, nullptr);
+  ASSERT_GT(cost.fit_bytes, 0);
+  ASSERT_LT(cost.fit_bytes, cost.peak_bytes);
+  AdmissionLimits limits;
+  // A host too small for the whole peak but big enough for the rest.
+  limits.max_job_memory = (cost.peak_bytes - cost.fit_bytes) + (1 << 20);
+  EXPECT_EQ(DetailOf(Admit(job, shape, nullptr, limits)).reason,
+            Reason::kJobMemory);
+  limits.max_job_device_memory = cost.fit_bytes;
+  EXPECT_TRUE(Admit(job, shape, nullptr, limits).ok());
+
+  limits.max_job_device_memory = cost.fit_bytes - 1;
+  Status s = Admit(job, shape, nullptr, limits);
+  EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(DetailOf(s).reason, Reason::kJobMemory);
+  EXPECT_NE(s.message().find("GPU memory"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("--max-job-device-memory"), std::string::npos);
+
+  // The host still holds the photos of a GPU job.
+  limits.max_job_device_memory = cost.peak_bytes;
+  limits.max_job_memory = (cost.peak_bytes - cost.fit_bytes) - 1;
+  s = Admit(job, shape, nullptr, limits);
+  EXPECT_NE(s.message().find("of host memory"), std::string::npos)
+      << s.message();
+  EXPECT_NE(s.message().find("--max-job-memory"), std::string::npos);
+  // Without a GPU there is no device share to default to.
+  EXPECT_EQ(DefaultJobDeviceMemoryBytes("cpu", 2), 0);
+}
+
 TEST(Admission, DefaultShareFollowsTheAddressSpaceLimit) {
   const int64_t unlimited = DefaultJobMemoryBytes(1);
   EXPECT_GT(unlimited, 0);
