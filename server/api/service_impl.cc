@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <random>
 
 #include "core/engine/catch_all.h"
 #include "core/io/capture_io.h"
@@ -20,6 +19,7 @@
 #include "server/api/store_watch.h"
 #include "server/app/logging.h"
 #include "server/jobs/cache_key.h"
+#include "server/jobs/job_id.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
 #include "server/metrics/upload_in_flight.h"
@@ -61,16 +61,6 @@ void WriteStoredOutcome(const JobRecord& record, int64_t after_seq,
 
 }  // namespace
 
-std::string NewJobId() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard<std::mutex> lock(mu);
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx",
-                static_cast<unsigned long long>(rng()));
-  return buf;
-}
-
 template <typename Body>
 grpc::Status MaterialGanService::Handle(const char* method,
                                         grpc::ServerContext* ctx, Body&& body) {
@@ -94,14 +84,35 @@ grpc::Status MaterialGanService::Handle(const char* method,
   if (!s.ok() && s.code() != StatusCode::kCancelled) {
     fields.code = code;
     ScopedLogFields code_scope(fields);
-    spdlog::info("{} ({})", HumanMessage(s), InfoOf(DetailOf(s).reason).name);
+    LogRefusal(s);
   }
   return ToGrpc(s);
 }
 
+void MaterialGanService::LogRefusal(const Status& s) {
+  const char* reason = InfoOf(DetailOf(s).reason).name;
+  if (s.code() != StatusCode::kUnauthenticated) {
+    spdlog::info("{} ({})", HumanMessage(s), reason);
+    return;
+  }
+  d_.metrics->auth_failures().Increment();
+  int64_t skipped = 0;
+  if (!auth_log_.Take(LogBudget::Clock::now(), &skipped)) return;
+  if (skipped == 0) {
+    spdlog::info("{} ({})", HumanMessage(s), reason);
+  } else {
+    spdlog::info(
+        "{} ({}; {} more since the last such line, not logged: see "
+        "mg_auth_failures_total)",
+        HumanMessage(s), reason, skipped);
+  }
+}
+
 StatusOr<JobRecord> MaterialGanService::OwnedJob(const std::string& tenant,
                                                  const std::string& id) {
-  if (id.empty()) return FieldError("id", "job id is empty");
+  // Before any look-up: a malformed id never reaches the store or a log
+  // line in full.
+  MG_RETURN_IF_ERROR(CheckJobId(id));
   MG_ASSIGN_OR_RETURN(JobRecord r, d_.store->Get(id));
   // The same answer as for an id that does not exist: other tenants' job
   // ids are not revealed.

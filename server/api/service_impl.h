@@ -14,6 +14,7 @@
 #include "server/store/job_store.h"
 #include "server/upload/upload_gate.h"
 #include "server/upload/upload_receiver.h"
+#include "server/util/log_budget.h"
 
 namespace mg::server {
 
@@ -88,10 +89,13 @@ class MaterialGanService final : public pb::MaterialGan::Service {
 
   UploadLimits upload_limits() const;
 
+  // Logs the refusal `s` of the call, failed authentications within
+  // auth_log_'s budget.
+  void LogRefusal(const Status& s);
+
   ServiceDeps d_;
   UploadGate uploads_;
+  LogBudget auth_log_{std::chrono::seconds(10)};
 };
-
-std::string NewJobId();
 
 }  // namespace mg::server

@@ -14,21 +14,42 @@ namespace {
 
 thread_local LogFields current_fields;
 
+// What one line keeps of a message and of a field: a client's 4 MB id or
+// label must not become a 4 MB log line.
+constexpr size_t kMaxMessageBytes = 4096, kMaxFieldBytes = 256;
+
 void Append(std::string_view text, spdlog::memory_buf_t& dest) {
   dest.append(text.data(), text.data() + text.size());
 }
 
-// %* : the message escaped for a JSON string.
-class JsonMessage : public spdlog::custom_flag_formatter {
+// `text`, at most `max_bytes` of it, escaped for JSON (json) or for one
+// text line; a cut says how much it dropped.
+std::string Escaped(std::string_view text, size_t max_bytes, bool json) {
+  std::string out;
+  const std::string_view kept = text.substr(0, max_bytes);
+  if (json) {
+    AppendJsonEscaped(kept, &out);
+  } else {
+    AppendTextEscaped(kept, &out);
+  }
+  if (kept.size() < text.size()) {
+    out += "...[" + std::to_string(text.size() - kept.size()) + " bytes cut]";
+  }
+  return out;
+}
+
+// %* : the message, escaped for a JSON string (json) or for one line.
+template <bool json>
+class Message : public spdlog::custom_flag_formatter {
  public:
   void format(const spdlog::details::log_msg& msg, const std::tm&,
               spdlog::memory_buf_t& dest) override {
-    Append(
-        JsonEscaped(std::string_view(msg.payload.data(), msg.payload.size())),
-        dest);
+    Append(Escaped(std::string_view(msg.payload.data(), msg.payload.size()),
+                   kMaxMessageBytes, json),
+           dest);
   }
   std::unique_ptr<custom_flag_formatter> clone() const override {
-    return std::make_unique<JsonMessage>();
+    return std::make_unique<Message>();
   }
 };
 
@@ -54,7 +75,7 @@ class JsonFields : public spdlog::custom_flag_formatter {
       Append(",\"", dest);
       Append(key, dest);
       Append("\":\"", dest);
-      Append(JsonEscaped(v), dest);
+      Append(Escaped(v, kMaxFieldBytes, /*json=*/true), dest);
       Append("\"", dest);
     });
   }
@@ -72,7 +93,7 @@ class TextFields : public spdlog::custom_flag_formatter {
     ForEachField(current_fields, [&](const char* key, const std::string& v) {
       Append(key, dest);
       Append("=", dest);
-      Append(JsonEscaped(v), dest);
+      Append(Escaped(v, kMaxFieldBytes, /*json=*/true), dest);
       Append(" ", dest);
     });
   }
@@ -108,11 +129,12 @@ void SetupLogging(bool json) {
   spdlog::set_default_logger(logger);
   auto formatter = std::make_unique<spdlog::pattern_formatter>();
   if (json) {
-    formatter->add_flag<JsonMessage>('*').add_flag<JsonFields>('&').set_pattern(
+    formatter->add_flag<Message<true>>('*').add_flag<JsonFields>('&').set_pattern(
         R"({"time":"%Y-%m-%dT%H:%M:%S.%e%z","level":"%l","thread":%t%&,"msg":"%*"})");
   } else {
-    formatter->add_flag<TextFields>('&').set_pattern(
-        "%Y-%m-%d %H:%M:%S.%e %^%l%$ %&%v");
+    formatter->add_flag<Message<false>>('*')
+        .add_flag<TextFields>('&')
+        .set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %&%*");
   }
   spdlog::set_formatter(std::move(formatter));
   spdlog::flush_on(spdlog::level::info);

@@ -121,6 +121,12 @@ ServiceMetrics::ServiceMetrics(const std::string& version,
                         .Help("Bytes of job input received.")
                         .Register(registry_)
                         .Add({})),
+      auth_failures_(prometheus::BuildCounter()
+                         .Name("mg_auth_failures_total")
+                         .Help("Calls refused for a missing, malformed or "
+                               "unknown bearer token.")
+                         .Register(registry_)
+                         .Add({})),
       uploads_in_flight_(prometheus::BuildGauge()
                              .Name("mg_uploads_in_flight")
                              .Help("SubmitJob uploads being received.")

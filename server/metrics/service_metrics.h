@@ -56,6 +56,8 @@ class ServiceMetrics {
   void ObserveRpc(const std::string& method, const std::string& code);
   GrpcServerMetrics& grpc_server() { return grpc_server_; }
   prometheus::Counter& upload_bytes() { return upload_bytes_; }
+  // Calls refused UNAUTHENTICATED (their log lines are rate-limited).
+  prometheus::Counter& auth_failures() { return auth_failures_; }
   prometheus::Gauge& uploads_in_flight() { return uploads_in_flight_; }
   prometheus::Gauge& staging_bytes() { return staging_bytes_; }
   void SetJobLoss(const std::string& job_id, const std::string& term,
@@ -88,6 +90,7 @@ class ServiceMetrics {
   prometheus::Counter& nonfinite_events_;
   prometheus::Family<prometheus::Counter>& grpc_requests_;
   prometheus::Counter& upload_bytes_;
+  prometheus::Counter& auth_failures_;
   prometheus::Gauge& uploads_in_flight_;
   prometheus::Gauge& staging_bytes_;
   prometheus::Family<prometheus::Gauge>& job_loss_;

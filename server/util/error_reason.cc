@@ -59,6 +59,7 @@ const std::vector<ReasonInfo> kReasons = {
     {Reason::kJobNotSucceeded, "JOB_NOT_SUCCEEDED", C::kFailedPrecondition, 0},
     {Reason::kResultsMissing, "RESULTS_MISSING", C::kDataLoss, 0},
     {Reason::kShuttingDown, "SHUTTING_DOWN", C::kUnavailable, kRetryTransient},
+    {Reason::kMalformedJobId, "MALFORMED_JOB_ID", C::kInvalidArgument, 0},
 };
 
 // Separates the detail's parts; stripped from values so they cannot split.

@@ -55,6 +55,7 @@ enum class Reason {
   kJobNotSucceeded,
   kResultsMissing,
   kShuttingDown,
+  kMalformedJobId,
 };
 
 struct ReasonInfo {

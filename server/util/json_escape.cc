@@ -35,9 +35,8 @@ size_t Utf8SequenceLength(std::string_view in, size_t i) {
   return n;
 }
 
-}  // namespace
-
-void AppendJsonEscaped(std::string_view in, std::string* out) {
+// quote: whether '"' is escaped (JSON) or kept (text lines).
+void AppendEscaped(std::string_view in, bool quote, std::string* out) {
   for (size_t i = 0; i < in.size();) {
     const unsigned char c = static_cast<unsigned char>(in[i]);
     if (c >= 0x80) {
@@ -53,7 +52,7 @@ void AppendJsonEscaped(std::string_view in, std::string* out) {
     }
     switch (c) {
       case '"':
-        out->append("\\\"");
+        out->append(quote ? "\\\"" : "\"");
         break;
       case '\\':
         out->append("\\\\");
@@ -78,6 +77,16 @@ void AppendJsonEscaped(std::string_view in, std::string* out) {
     }
     ++i;
   }
+}
+
+}  // namespace
+
+void AppendJsonEscaped(std::string_view in, std::string* out) {
+  AppendEscaped(in, /*quote=*/true, out);
+}
+
+void AppendTextEscaped(std::string_view in, std::string* out) {
+  AppendEscaped(in, /*quote=*/false, out);
 }
 
 std::string JsonEscaped(std::string_view in) {

@@ -13,5 +13,7 @@ namespace mg::server {
 // UTF-8 sequence (overlong, surrogate, truncated, > U+10FFFF) as \ufffd.
 void AppendJsonEscaped(std::string_view in, std::string* out);
 std::string JsonEscaped(std::string_view in);
+// The same for a text log line: one line whatever `in` holds, quotes kept.
+void AppendTextEscaped(std::string_view in, std::string* out);
 
 }  // namespace mg::server

@@ -80,20 +80,23 @@ TEST_F(CliConventions, TokenFileAuthenticates) {
 }
 
 TEST_F(CliConventions, EveryErrorIsOneLineOrOneJsonObject) {
-  ClientResult human = Client({"get", "j-absent"});
+  // A well-formed id (server/jobs/job_id.h) that names no job.
+  const std::string absent(32, 'a');
+  ClientResult human = Client({"get", absent});
   EXPECT_EQ(human.exit_code, 6);
   EXPECT_EQ(human.out, "");
   EXPECT_EQ(std::count(human.err.begin(), human.err.end(), '\n'), 1)
       << human.err;
-  EXPECT_EQ(human.err.rfind("mgclient: get j-absent: ", 0), 0u) << human.err;
+  EXPECT_EQ(human.err.rfind("mgclient: get " + absent + ": ", 0), 0u)
+      << human.err;
 
-  ClientResult machine = Client({"--json", "get", "j-absent"});
+  ClientResult machine = Client({"--json", "get", absent});
   EXPECT_EQ(machine.exit_code, 6);
   const json e = OnlyJsonLine(machine.out);
   ASSERT_TRUE(e.is_object()) << machine.out;
   EXPECT_EQ(e["error"]["code"], "NOT_FOUND");
   EXPECT_EQ(e["error"]["reason"], "NOT_FOUND");  // the server's ErrorInfo
-  EXPECT_NE(e["error"]["message"].get<std::string>().find("j-absent"),
+  EXPECT_NE(e["error"]["message"].get<std::string>().find(absent),
             std::string::npos);
 
   ClientResult anonymous =

@@ -188,8 +188,14 @@ TEST_F(BadInput, ClientExitCodes) {
                               root_ + "/broken", "--method", "perpixel"});
   EXPECT_EQ(r.exit_code, 4) << r.err;  // rejected
   EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
+  // A malformed id is rejected before any look-up; a well-formed one that
+  // names no job is not found.
   EXPECT_EQ(
-      RunClient({"--server", server_->address(), "get", "nope"}).exit_code, 6);
+      RunClient({"--server", server_->address(), "get", "nope"}).exit_code, 4);
+  EXPECT_EQ(
+      RunClient({"--server", server_->address(), "get", std::string(32, '0')})
+          .exit_code,
+      6);
   EXPECT_EQ(RunClient({"--server", server_->address(), "bogus"}).exit_code, 2);
 }
 
