@@ -12,6 +12,7 @@
 #include "bench/mgbench/matrix.h"
 #include "bench/mgbench/skips.h"
 #include "bench/mgbench/stability.h"
+#include "bench/mgbench/tf32_error.h"
 #include "bench/mgbench/throughput.h"
 #include "core/engine/device.h"
 #include "generated/version.h"
@@ -34,6 +35,9 @@ Modes (any combination; --quick when none is given):
   --device-jobs  the default, public and paper jobs through Reconstruct on a
                  synthetic capture at --res (default 512) on --device, plus
                  the preview -> DIR/device_jobs.json (scripts/gpu-bench)
+  --tf32-error   generator, VGG and renderer on --device with TF32 off and
+                 on against the CPU (float64 renderer), and the forward
+                 pass's speed -> DIR/tf32_error.json (scripts/gpu-bench)
 Options:
   --scale F          common factor on every iteration count (matrix, skips)
   --res N            scene (and random generator) resolution
@@ -78,7 +82,7 @@ int main(int argc, char** argv) {
   auto flags = Flags::Parse(
       argc, argv,
       {"quick", "full", "throughput", "stability", "skips", "device-jobs",
-       "full-size", "iteration", "job", "vgg", "help", "version"},
+       "tf32-error", "full-size", "iteration", "job", "vgg", "help", "version"},
       {"out", "scale", "res", "gen-res", "gen-channels", "model", "cards",
        "scenes", "configs", "snapshot-every", "device", "budget-s", "threads"});
   if (!flags.ok()) {
@@ -126,7 +130,8 @@ int main(int argc, char** argv) {
 
   const bool any_mode = f.Has("quick") || f.Has("full") ||
                         f.Has("throughput") || f.Has("stability") ||
-                        f.Has("skips") || f.Has("device-jobs");
+                        f.Has("skips") || f.Has("device-jobs") ||
+                        f.Has("tf32-error");
   if (f.Has("quick") || f.Has("full") || !any_mode) {
     MatrixSettings m = f.Has("full") ? FullMatrix() : QuickMatrix();
     if (f.Has("full-size")) {
@@ -196,6 +201,15 @@ int main(int argc, char** argv) {
     d.configs = f.Get("configs", d.configs);
     d.threads = n_threads;
     if (auto s = RunDeviceJobs(d, out); !s.ok()) return Fail(s);
+  }
+  if (f.Has("tf32-error")) {
+    Tf32Settings t;
+    t.device = *device;
+    t.model_dir = f.Get("model", "");
+    t.generator = FullSizeGenerator();
+    if (*gen_res > 0) t.generator.resolution = *gen_res;
+    if (*channels > 0) t.generator.max_channels = *channels;
+    if (auto s = RunTf32Error(t, out); !s.ok()) return Fail(s);
   }
   return 0;
 }

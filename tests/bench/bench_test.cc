@@ -109,6 +109,37 @@ TEST(Mgbench, StabilityStressEndsWithFiniteMapsOnly) {
   if (!HasFailure()) fs::remove_all(out);
 }
 
+// The TF32 measurement scripts/gpu-bench makes on a GPU, run on the CPU:
+// there TF32 does not exist, so the generator and VGG match the CPU
+// reference exactly under both settings, and the float32 renderer differs
+// from the float64 one by float32 rounding only.
+TEST(Mgbench, Tf32MeasurementComparesBothSettingsToTheCpuReference) {
+  ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
+  const auto out = FreshDir("tf32");
+  ASSERT_EQ(RunBench("--tf32-error --gen-res 16 --gen-channels 16", out), 0)
+      << std::ifstream(out / "log.txt").rdbuf();
+  const json t = ReadJson(out / "tf32_error.json");
+  EXPECT_EQ(t.at("device"), "cpu");
+  EXPECT_EQ(t.at("resolution"), 16);
+  const auto& settings = t.at("settings");
+  ASSERT_EQ(settings.size(), 2u);
+  EXPECT_EQ(settings[0].at("tf32"), false);
+  EXPECT_EQ(settings[1].at("tf32"), true);
+  for (const auto& s : settings) {
+    SCOPED_TRACE(s.dump().substr(0, 300));
+    EXPECT_EQ(s.at("generator_maps").at("max_abs").get<double>(), 0);
+    ASSERT_EQ(s.at("vgg").size(), 4u);
+    for (const auto& layer : s.at("vgg"))
+      EXPECT_EQ(layer.at("max_abs_relative").get<double>(), 0);
+    const double renderer = s.at("renderer_float32").at("max_abs");
+    EXPECT_GT(renderer, 0);  // float32 against float64
+    EXPECT_LT(renderer, 1e-3);
+    EXPECT_GT(s.at("forward_pass_seconds").get<double>(), 0);
+  }
+  EXPECT_EQ(t.at("tf32_within_tolerance"), true);
+  if (!HasFailure()) fs::remove_all(out);
+}
+
 TEST(Mgbench, RejectsUnknownConfigsByName) {
   ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
   const auto out = FreshDir("bad");
