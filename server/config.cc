@@ -12,6 +12,15 @@ namespace mg::server {
 
 namespace {
 
+// A reply must hold a DownloadResults chunk (1 MiB) and a full Job; gRPC
+// counts message sizes in an int; connection times go to gRPC in int
+// milliseconds.
+constexpr int64_t kMinSendMessageBytes = int64_t{2} << 20;
+constexpr int64_t kMaxMessageBytes = int64_t{1} << 30;
+constexpr double kMaxConnectionSeconds = 2e6;
+// The health service, a watcher and an upload at once, with room.
+constexpr int kMinGrpcThreads = 16;
+
 // Every option is reachable as --name, as `name = value` in the config file
 // and as MG_NAME (upper case, dashes to underscores) in the environment.
 template <typename T>
@@ -88,6 +97,25 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "watch-heartbeat-seconds", c.watch_heartbeat_s,
       "seconds a WatchJob stream may carry no event before a heartbeat")
       ->check(CLI::Range(0.05, 3600.0));
+  Add(app, "max-send-message-bytes", c.max_send_message_bytes,
+      "bytes of one reply message; ListJobs pages are cut to fit")
+      ->check(CLI::Range(kMinSendMessageBytes, kMaxMessageBytes));
+  Add(app, "max-concurrent-streams", c.max_concurrent_streams,
+      "calls in progress on one client connection")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "max-connection-idle-seconds", c.max_connection_idle_s,
+      "a connection without calls this long is closed")
+      ->check(CLI::Range(1.0, kMaxConnectionSeconds));
+  Add(app, "max-connection-age-seconds", c.max_connection_age_s,
+      "a connection is asked to close after this long (clients reconnect)")
+      ->check(CLI::Range(1.0, kMaxConnectionSeconds));
+  Add(app, "max-connection-age-grace-seconds", c.max_connection_age_grace_s,
+      "calls still open at the age get this long before they are cut")
+      ->check(CLI::Range(0.0, kMaxConnectionSeconds));
+  Add(app, "grpc-max-threads", c.grpc_max_threads,
+      "threads for gRPC calls in progress; beyond, a call is "
+      "RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(kMinGrpcThreads, 100000));
   Add(app, "store", c.store,
       "job store: sqlite (DATA/jobs.db) or postgresql://USER@HOST:PORT/DB "
       "shared by replicas");

@@ -41,6 +41,17 @@ struct ServerConfig {
   double upload_idle_timeout_s = 60;
   // A WatchJob stream quiet this long gets a heartbeat event (issue 26).
   double watch_heartbeat_s = 20;
+  // What a client may hold of the gRPC server (issue 25,
+  // server/app/connection_limits.h): reply bytes (ListJobs pages are cut
+  // to fit), streams per connection, idle and total connection time (a
+  // stream still open at the age gets the grace, then resumes elsewhere),
+  // and threads for calls in progress.
+  int64_t max_send_message_bytes = int64_t{8} << 20;
+  int max_concurrent_streams = 100;
+  double max_connection_idle_s = 900;
+  double max_connection_age_s = 3600;
+  double max_connection_age_grace_s = 300;
+  int grpc_max_threads = 512;
   // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
   // folder) or a postgresql:// URL shared by replicas on one data folder.
   std::string store = "sqlite";

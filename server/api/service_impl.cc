@@ -37,6 +37,9 @@ namespace {
 
 constexpr size_t kDownloadChunk = 1 << 20;
 constexpr int kDefaultPageSize = 50, kMaxPageSize = 500;
+// Room in a ListJobs reply beyond its jobs (the page token, framing), and
+// a repeated field's tag and length prefix per job.
+constexpr size_t kReplyHeadroomBytes = 64 << 10, kRepeatedFieldBytes = 16;
 
 // The stored outcome as the whole story, numbered after what the watcher
 // has seen so that a resuming watcher still gets it.
@@ -408,14 +411,25 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
     }
     q.limit = size + 1;
     MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, d_.store->List(q));
-    for (int i = 0; i < static_cast<int>(rows.size()) && i < size; ++i) {
-      pb::Job* job = reply->add_jobs();
-      *job = rows[i].job;
-      if (request->view() == pb::JOB_VIEW_BASIC) job->clear_summary_json();
-      d_.scheduler->Decorate(job);
+    // A page ends at `size` jobs or before the reply outgrows what the
+    // server may send, whichever comes first; one job always fits (a
+    // summary is bounded: server/jobs/result_summary.h).
+    const size_t max_bytes =
+        static_cast<size_t>(d_.config->max_send_message_bytes) -
+        kReplyHeadroomBytes;
+    size_t bytes = 0;
+    int taken = 0;
+    for (; taken < static_cast<int>(rows.size()) && taken < size; ++taken) {
+      pb::Job job = rows[taken].job;
+      if (request->view() == pb::JOB_VIEW_BASIC) job.clear_summary_json();
+      d_.scheduler->Decorate(&job);
+      const size_t job_bytes = job.ByteSizeLong() + kRepeatedFieldBytes;
+      if (taken > 0 && bytes + job_bytes > max_bytes) break;
+      bytes += job_bytes;
+      *reply->add_jobs() = std::move(job);
     }
-    if (static_cast<int>(rows.size()) > size) {
-      reply->set_next_page_token(std::to_string(rows[size - 1].seq));
+    if (taken < static_cast<int>(rows.size())) {
+      reply->set_next_page_token(std::to_string(rows[taken - 1].seq));
     }
     return OkStatus();
   });

@@ -19,6 +19,7 @@
 #include "server/api/auth.h"
 #include "server/api/server_info.h"
 #include "server/api/service_impl.h"
+#include "server/app/connection_limits.h"
 #include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
 #include "server/app/logging.h"
@@ -302,7 +303,7 @@ int RunServer(const ServerConfig& config) {
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   builder.AddChannelArgument(
       GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, kMinClientPingMs);
-  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
+  ApplyConnectionLimits(config, &builder);
   builder.RegisterService(&service);
   std::vector<
       std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>

@@ -11,11 +11,24 @@ namespace fs = std::filesystem;
 std::vector<std::string> DroppedPhotoWarnings(
     const std::vector<PhotoReport>& reports) {
   std::vector<std::string> warnings;
+  int dropped = 0;
   for (const PhotoReport& r : reports) {
     if (r.used) continue;
-    warnings.push_back("photo " + fs::path(r.file).filename().string() +
-                       " dropped by registration: " +
-                       (r.reason.empty() ? "no reason given" : r.reason));
+    if (++dropped > kMaxDroppedPhotoWarnings) continue;
+    std::string warning = "photo " + fs::path(r.file).filename().string() +
+                          " dropped by registration: " +
+                          (r.reason.empty() ? "no reason given" : r.reason);
+    // A cut inside a UTF-8 sequence becomes U+FFFD (AnnotateSummary).
+    if (warning.size() > kMaxWarningBytes) {
+      warning = warning.substr(0, kMaxWarningBytes) + "...";
+    }
+    warnings.push_back(std::move(warning));
+  }
+  if (dropped > kMaxDroppedPhotoWarnings) {
+    warnings.push_back(std::to_string(dropped - kMaxDroppedPhotoWarnings) +
+                       " more photos dropped by registration (" +
+                       std::to_string(dropped) +
+                       " in all; report.json lists each)");
   }
   return warnings;
 }

@@ -9,7 +9,14 @@
 
 namespace mg::server {
 
-// One warning per photo that registration dropped, with its reason.
+// A summary rides in every Job reply and ListJobs page, so what grows
+// with the input is capped: the first kMaxDroppedPhotoWarnings dropped
+// photos get a warning each, cut to kMaxWarningBytes.
+inline constexpr int kMaxDroppedPhotoWarnings = 16;
+inline constexpr size_t kMaxWarningBytes = 256;
+
+// One warning per photo that registration dropped, with its reason, up to
+// the cap; then one warning counting the rest.
 std::vector<std::string> DroppedPhotoWarnings(
     const std::vector<PhotoReport>& reports);
 
