@@ -1,16 +1,21 @@
 // Runs the mgbench binary on a minimal matrix (16^2, iteration counts x0.02)
 // and checks bench.json: the schema the acceptance check reads, clocks that
-// only move forward, and finite errors in the range of [0,1] pixel values.
+// only move forward, and finite errors in the range of [0,1] pixel values;
+// and scripts/bench-targets, which reads issue 23's targets off bench.json.
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/wait.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -137,6 +142,57 @@ TEST(Mgbench, Tf32MeasurementComparesBothSettingsToTheCpuReference) {
     EXPECT_GT(s.at("forward_pass_seconds").get<double>(), 0);
   }
   EXPECT_EQ(t.at("tf32_within_tolerance"), true);
+  if (!HasFailure()) fs::remove_all(out);
+}
+
+// A run of `config` on `scene`: points (iteration, seconds, held-out).
+json BenchRun(const std::string& config, const std::string& scene,
+              const std::vector<std::array<double, 3>>& points) {
+  json run = {{"config", config}, {"scene", scene}, {"status", "ok"}};
+  for (const auto& [it, s, e] : points)
+    run["points"].push_back(
+        {{"iteration", int(it)}, {"seconds", s}, {"heldout_rmse", e}});
+  return run;
+}
+
+// scripts/bench-targets reads issue 23's three targets off the curves:
+// quality (returned <= public's final), a stop within 1.3x of the first
+// point within 1 % of the result, and a wall time within 1/5 of public's.
+TEST(BenchTargets, NamesEachMissedTargetAndFailsOnAny) {
+  const auto out = FreshDir("targets");
+  const json runs = {
+      BenchRun("public", "met", {{0, 0, 0.3}, {1080, 100, 0.10}}),
+      // Reaches 0.0900 at 10 s, within 1 % of it from then: stops at 12 s.
+      BenchRun("adaptive", "met",
+               {{0, 0, 0.3}, {50, 10, 0.0905}, {60, 12, 0.0900}}),
+      BenchRun("public", "slow", {{0, 0, 0.3}, {1080, 100, 0.10}}),
+      // Good enough at 10 s but runs on to 50 s: 5x, and half public's time.
+      BenchRun("adaptive", "slow",
+               {{0, 0, 0.3}, {50, 10, 0.0900}, {250, 50, 0.0899}}),
+      BenchRun("public", "worse", {{0, 0, 0.3}, {1080, 100, 0.10}}),
+      BenchRun("adaptive", "worse", {{0, 0, 0.3}, {50, 10, 0.12}})};
+  std::ofstream(out / "bench.json") << runs.dump();
+  const std::string cmd = std::string(MG_SOURCE_DIR) +
+                          "/scripts/bench-targets " +
+                          (out / "bench.json").string() + " > " +
+                          (out / "table.txt").string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream in(out / "table.txt");
+  std::map<std::string, std::string> rows;
+  for (std::string line; std::getline(in, line);)
+    rows[line.substr(0, line.find(' '))] = line;
+  EXPECT_EQ(rows["met"].find("\u2717"), std::string::npos) << rows["met"];
+  EXPECT_NE(rows["met"].find("1.20x"), std::string::npos) << rows["met"];
+  EXPECT_NE(rows["slow"].find("5.00x \u2717"), std::string::npos)
+      << rows["slow"];
+  EXPECT_NE(rows["slow"].find("0.500 \u2717"), std::string::npos)
+      << rows["slow"];
+  EXPECT_NE(rows["worse"].find("0.1200 \u2717"), std::string::npos)
+      << rows["worse"];
+  EXPECT_NE(rows["3"].find("3 scenes, 3 target(s) missed"), std::string::npos)
+      << rows["3"];
   if (!HasFailure()) fs::remove_all(out);
 }
 
