@@ -178,6 +178,46 @@ TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
   EXPECT_EQ(refined, (std::set<int>{32, 64}));
 }
 
+// The public hand-off into refinement (reconstruct.cc, UpsampleMaps): the
+// maps go through 8-bit PNGs, floored, and a Lanczos-4 resize in 8 bits, so
+// a refinement that takes no step returns maps on the 8-bit grid, about
+// half a level below the main fit's maps on average (the floor); the float
+// hand-off keeps them off the grid.
+TEST(Reconstruct, PublicModeHandsRefinementEightBitFlooredMaps) {
+  Capture c = RenderedCapture(ProceduralMaps(32), 3);
+  ReconstructOptions o = RefinedPerPixel(5, 0);
+  o.refine_resolutions = {32};
+  auto float_handoff = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  o.public_mode = true;
+  auto public_handoff = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(float_handoff.ok()) << float_handoff.status().ToString();
+  ASSERT_TRUE(public_handoff.ok()) << public_handoff.status().ToString();
+  ASSERT_EQ(public_handoff->stages.size(), 2u);
+  ASSERT_EQ(public_handoff->stages[0].resolution, 16);
+  // Every channel but the renormalised normals: diffuse, roughness, specular.
+  auto levels = [](const torch::Tensor& maps) {
+    using torch::indexing::Slice;
+    auto kept = torch::cat({maps.index({Slice(), Slice(0, 3)}),
+                            maps.index({Slice(), Slice(5, 9)})},
+                           1);
+    return (kept.to(torch::kFloat64) + 1) / 2 * 255;
+  };
+  auto off_grid = [](const torch::Tensor& v) {
+    return ((v - v.round()).abs() > 1e-3)
+        .to(torch::kFloat64)
+        .mean()
+        .item<double>();
+  };
+  const torch::Tensor handed = levels(public_handoff->maps);
+  EXPECT_EQ(off_grid(handed), 0);
+  EXPECT_GT(off_grid(levels(float_handoff->maps)), 0.9);
+  const double floor_shift =
+      levels(public_handoff->stages[0].maps).mean().item<double>() -
+      handed.mean().item<double>();
+  EXPECT_GT(floor_shift, 0.3) << "8-bit levels: floored, not rounded";
+  EXPECT_LT(floor_shift, 0.7);
+}
+
 struct EventLog : ProgressSink {
   std::vector<ProgressEvent> events;
   void OnProgress(const ProgressEvent& e) override { events.push_back(e); }
