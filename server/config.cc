@@ -91,6 +91,9 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "max-staging-bytes", c.max_staging_bytes,
       "declared bytes of the uploads in progress, all tenants")
       ->check(CLI::PositiveNumber);
+  Add(app, "tenant-max-staging-bytes", c.tenant_max_staging_bytes,
+      "declared bytes of one tenant's uploads in progress")
+      ->check(CLI::PositiveNumber);
   Add(app, "upload-idle-timeout", c.upload_idle_timeout_s,
       "seconds an upload stream may send nothing before it is dropped")
       ->check(CLI::PositiveNumber);
@@ -116,6 +119,12 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
       "threads for gRPC calls in progress; beyond, a call is "
       "RESOURCE_EXHAUSTED")
       ->check(CLI::Range(kMinGrpcThreads, 100000));
+  Add(app, "tenant-max-watchers", c.tenant_max_watchers,
+      "WatchJob streams open at once per tenant")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "job-max-watchers", c.job_max_watchers,
+      "WatchJob streams open at once per job")
+      ->check(CLI::Range(1, 100000));
   Add(app, "store", c.store,
       "job store: sqlite (DATA/jobs.db) or postgresql://USER@HOST:PORT/DB "
       "shared by replicas");
@@ -171,6 +180,20 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   if (c.max_job_device_memory > 0 && devices->front().is_cpu()) {
     return InvalidArgumentError(
         "--max-job-device-memory prices GPU memory; it needs --device cuda");
+  }
+  if (c.tenant_max_watchers >= c.grpc_max_threads) {
+    return InvalidArgumentError(
+        "--tenant-max-watchers " + std::to_string(c.tenant_max_watchers) +
+        " must be below --grpc-max-threads " +
+        std::to_string(c.grpc_max_threads) +
+        ": each watcher holds a thread, and one tenant's must leave some");
+  }
+  if (c.tenant_max_staging_bytes < c.max_upload_bytes) {
+    return InvalidArgumentError(
+        "--tenant-max-staging-bytes " +
+        std::to_string(c.tenant_max_staging_bytes) +
+        " is below --max-upload-bytes " + std::to_string(c.max_upload_bytes) +
+        ": no tenant could upload a job of the largest size");
   }
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgumentError("--tls-cert and --tls-key go together");

@@ -38,6 +38,8 @@ struct ServerConfig {
   int max_uploads = 64;
   int tenant_max_uploads = 16;
   int64_t max_staging_bytes = int64_t{4} << 30;
+  // A tenant's share of staging (issue 25): the others still upload.
+  int64_t tenant_max_staging_bytes = int64_t{1} << 30;
   double upload_idle_timeout_s = 60;
   // A WatchJob stream quiet this long gets a heartbeat event (issue 26).
   double watch_heartbeat_s = 20;
@@ -52,6 +54,9 @@ struct ServerConfig {
   double max_connection_age_s = 3600;
   double max_connection_age_grace_s = 300;
   int grpc_max_threads = 512;
+  // WatchJob streams open at once (issue 25, server/api/watcher_gate.h).
+  int tenant_max_watchers = 64;
+  int job_max_watchers = 16;
   // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
   // folder) or a postgresql:// URL shared by replicas on one data folder.
   std::string store = "sqlite";

@@ -154,16 +154,17 @@ Status MaterialGanService::CheckUploadedFiles(const pb::SubmitHeader& header,
 Status MaterialGanService::Submit(
     grpc::ServerContext* ctx, grpc::ServerReader<pb::SubmitJobRequest>* reader,
     const std::string& tenant, pb::Job* reply) {
-  // The idle clock runs from the first byte on, the header's wait too.
-  std::unique_ptr<UploadGate::Stream> stream =
-      uploads_.Watch([ctx] { ctx->TryCancel(); });
+  // The stream holds an upload slot from its start, and the idle clock
+  // runs from then on, the header's wait too.
+  MG_ASSIGN_OR_RETURN(std::unique_ptr<UploadGate::Stream> stream,
+                      uploads_.Open(tenant, [ctx] { ctx->TryCancel(); }));
   pb::SubmitJobRequest request;
   if (!reader->Read(&request) || !request.has_header()) {
     if (stream->timed_out()) return UploadIdleError();
     return InvalidArgumentError(
         "the first SubmitJob message must be the header");
   }
-  stream->Touch();
+  stream->Touch(request.ByteSizeLong());
   const pb::SubmitHeader header = request.header();
   MG_RETURN_IF_ERROR(ValidateJobOptions(header.options()));
   if (NeedsModel(header.options()) && d_.model_fingerprint.empty()) {
@@ -214,8 +215,7 @@ Status MaterialGanService::Submit(
     if (!room.ok()) MG_RETURN_IF_ERROR(find_holder());
     if (!room.ok() && !holder) return room;
   }
-  MG_RETURN_IF_ERROR(
-      uploads_.Reserve(stream.get(), tenant, upload.declared_bytes()));
+  MG_RETURN_IF_ERROR(uploads_.Reserve(stream.get(), upload.declared_bytes()));
 
   // From here on the staging folder is removed on every error path.
   struct Cleanup {
@@ -230,7 +230,7 @@ Status MaterialGanService::Submit(
     if (!request.has_chunk()) {
       return InvalidArgumentError("only one header per SubmitJob stream");
     }
-    stream->Touch();
+    stream->Touch(request.chunk().data().size());
     const double bytes = static_cast<double>(request.chunk().data().size());
     d_.metrics->upload_bytes().Increment(bytes);
     MG_RETURN_IF_ERROR(upload.Write(request.chunk()));
@@ -316,6 +316,8 @@ grpc::Status MaterialGanService::WatchJob(
     grpc::ServerWriter<pb::JobEvent>* writer) {
   return Handle("WatchJob", ctx, [&](const std::string& tenant) -> Status {
     MG_ASSIGN_OR_RETURN(JobRecord r, OwnedJob(tenant, request->id()));
+    MG_ASSIGN_OR_RETURN(std::unique_ptr<WatcherGate::Ticket> place,
+                        watchers_.Enter(tenant, r.job.id()));
     return Watch(ctx, r, request->after_seq(), writer);
   });
 }
@@ -557,6 +559,7 @@ UploadGate::Limits MaterialGanService::UploadGateLimits(const ServerConfig& c) {
   limits.max_uploads = c.max_uploads;
   limits.tenant_max_uploads = c.tenant_max_uploads;
   limits.max_staging_bytes = c.max_staging_bytes;
+  limits.tenant_max_staging_bytes = c.tenant_max_staging_bytes;
   limits.idle_timeout_s = c.upload_idle_timeout_s;
   return limits;
 }

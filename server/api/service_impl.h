@@ -7,6 +7,7 @@
 
 #include "materialgan/v1/materialgan.grpc.pb.h"
 #include "server/api/auth.h"
+#include "server/api/watcher_gate.h"
 #include "server/config.h"
 #include "server/events/event_hub.h"
 #include "server/jobs/scheduler.h"
@@ -34,7 +35,10 @@ struct ServiceDeps {
 class MaterialGanService final : public pb::MaterialGan::Service {
  public:
   explicit MaterialGanService(const ServiceDeps& deps)
-      : d_(deps), uploads_(UploadGateLimits(*deps.config)) {}
+      : d_(deps),
+        uploads_(UploadGateLimits(*deps.config)),
+        watchers_({deps.config->tenant_max_watchers,
+                   deps.config->job_max_watchers}) {}
 
   grpc::Status SubmitJob(grpc::ServerContext* ctx,
                          grpc::ServerReader<pb::SubmitJobRequest>* reader,
@@ -95,6 +99,7 @@ class MaterialGanService final : public pb::MaterialGan::Service {
 
   ServiceDeps d_;
   UploadGate uploads_;
+  WatcherGate watchers_;
   LogBudget auth_log_{std::chrono::seconds(10)};
 };
 

@@ -21,7 +21,9 @@ UploadGate::Stream::Stream(UploadGate* gate, std::function<void()> cancel)
 
 UploadGate::Stream::~Stream() { gate_->Release(this); }
 
-void UploadGate::Stream::Touch() { last_touch_ns_.store(NowNs()); }
+void UploadGate::Stream::Touch(size_t bytes) {
+  if (bytes > 0) last_touch_ns_.store(NowNs());
+}
 
 UploadGate::UploadGate(const Limits& limits) : limits_(limits) {
   watcher_ = std::thread([this] { WatchLoop(); });
@@ -36,16 +38,8 @@ UploadGate::~UploadGate() {
   watcher_.join();
 }
 
-std::unique_ptr<UploadGate::Stream> UploadGate::Watch(
-    std::function<void()> cancel) {
-  std::unique_ptr<Stream> stream(new Stream(this, std::move(cancel)));
-  std::lock_guard<std::mutex> lock(mu_);
-  streams_.insert(stream.get());
-  return stream;
-}
-
-Status UploadGate::Reserve(Stream* stream, const std::string& tenant,
-                           int64_t bytes) {
+StatusOr<std::unique_ptr<UploadGate::Stream>> UploadGate::Open(
+    const std::string& tenant, std::function<void()> cancel) {
   std::lock_guard<std::mutex> lock(mu_);
   if (uploads_ >= limits_.max_uploads) {
     return Refusal(
@@ -55,14 +49,39 @@ Status UploadGate::Reserve(Stream* stream, const std::string& tenant,
             "(--max-uploads); retry shortly",
         LimitMetadata("--max-uploads", limits_.max_uploads, uploads_));
   }
-  int& mine = tenant_uploads_[tenant];
-  if (mine >= limits_.tenant_max_uploads) {
+  TenantUse& mine = tenants_[tenant];
+  if (mine.uploads >= limits_.tenant_max_uploads) {
+    const int held = mine.uploads;
     return Refusal(Reason::kTenantUploadsBusy,
-                   "this tenant has " + std::to_string(mine) +
+                   "this tenant has " + std::to_string(held) +
                        " uploads in progress, the limit per tenant "
                        "(--tenant-max-uploads); finish those first",
                    LimitMetadata("--tenant-max-uploads",
-                                 limits_.tenant_max_uploads, mine));
+                                 limits_.tenant_max_uploads, held));
+  }
+  ++mine.uploads;
+  ++uploads_;
+  std::unique_ptr<Stream> stream(new Stream(this, std::move(cancel)));
+  stream->tenant_ = tenant;
+  streams_.insert(stream.get());
+  return stream;
+}
+
+Status UploadGate::Reserve(Stream* stream, int64_t bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  TenantUse& mine = tenants_[stream->tenant_];
+  if (mine.staged_bytes + bytes > limits_.tenant_max_staging_bytes) {
+    return Refusal(
+        Reason::kTenantStagingFull,
+        "this tenant's uploads in progress hold " +
+            std::to_string(mine.staged_bytes) + " bytes; this one's " +
+            std::to_string(bytes) + " would exceed the tenant's " +
+            std::to_string(limits_.tenant_max_staging_bytes) +
+            " bytes of staging (--tenant-max-staging-bytes); finish those "
+            "first",
+        LimitMetadata("--tenant-max-staging-bytes",
+                      limits_.tenant_max_staging_bytes,
+                      mine.staged_bytes + bytes));
   }
   if (staged_bytes_ + bytes > limits_.max_staging_bytes) {
     return Refusal(
@@ -74,24 +93,20 @@ Status UploadGate::Reserve(Stream* stream, const std::string& tenant,
         LimitMetadata("--max-staging-bytes", limits_.max_staging_bytes,
                       staged_bytes_ + bytes));
   }
-  ++mine;
-  ++uploads_;
+  mine.staged_bytes += bytes;
   staged_bytes_ += bytes;
-  stream->tenant_ = tenant;
-  stream->bytes_ = bytes;
-  stream->reserved_ = true;
+  stream->bytes_ += bytes;
   return OkStatus();
 }
 
 void UploadGate::Release(Stream* stream) {
   std::lock_guard<std::mutex> lock(mu_);
   streams_.erase(stream);
-  if (!stream->reserved_) return;
   --uploads_;
   staged_bytes_ -= stream->bytes_;
-  if (--tenant_uploads_[stream->tenant_] == 0) {
-    tenant_uploads_.erase(stream->tenant_);
-  }
+  TenantUse& mine = tenants_[stream->tenant_];
+  mine.staged_bytes -= stream->bytes_;
+  if (--mine.uploads == 0) tenants_.erase(stream->tenant_);
 }
 
 void UploadGate::WatchLoop() {

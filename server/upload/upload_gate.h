@@ -1,7 +1,8 @@
 // Admission of upload streams: how many run at once (in all and per
-// tenant), how many declared bytes they may stage together, and how long
-// one may stay silent before it is cancelled, so that slow or vanished
-// clients cannot hold the server's threads or disk.
+// tenant, counted from the call's start, not from its header), how many
+// declared bytes they may stage together and per tenant, and how long one
+// may send no bytes before it is cancelled, so that slow, vanished or
+// greedy clients cannot hold the server's threads or disk from the others.
 #pragma once
 
 #include <atomic>
@@ -25,6 +26,7 @@ class UploadGate {
     int max_uploads = 64;
     int tenant_max_uploads = 16;
     int64_t max_staging_bytes = int64_t{4} << 30;
+    int64_t tenant_max_staging_bytes = int64_t{1} << 30;
     double idle_timeout_s = 60;
   };
 
@@ -34,7 +36,9 @@ class UploadGate {
     ~Stream();
     Stream(const Stream&) = delete;
     Stream& operator=(const Stream&) = delete;
-    void Touch();  // data arrived: the idle clock restarts
+    // `bytes` arrived: the idle clock restarts, unless there were none (an
+    // empty message keeps nothing alive).
+    void Touch(size_t bytes);
     void Received() { received_ = true; }  // all data is in: no idle clock
     bool timed_out() const { return timed_out_; }
 
@@ -47,20 +51,22 @@ class UploadGate {
     std::atomic<int64_t> last_touch_ns_;
     std::atomic<bool> timed_out_{false};
     std::atomic<bool> received_{false};
-    std::string tenant_;  // set by Reserve
-    int64_t bytes_ = 0;
-    bool reserved_ = false;
+    std::string tenant_;
+    int64_t bytes_ = 0;  // set by Reserve
   };
 
   explicit UploadGate(const Limits& limits);
   ~UploadGate();
 
-  // Watches a new stream from now on; `cancel` runs once, on the gate's
-  // thread, when the stream stays idle past the timeout.
-  std::unique_ptr<Stream> Watch(std::function<void()> cancel);
-  // Takes a slot of `tenant` and `bytes` of staging for `stream`;
-  // RESOURCE_EXHAUSTED naming the limit when none is free.
-  Status Reserve(Stream* stream, const std::string& tenant, int64_t bytes);
+  // Takes an upload slot of `tenant` and watches the stream from now on;
+  // `cancel` runs once, on the gate's thread, when the stream stays idle
+  // past the timeout. RESOURCE_EXHAUSTED naming the limit when no slot is
+  // free.
+  StatusOr<std::unique_ptr<Stream>> Open(const std::string& tenant,
+                                         std::function<void()> cancel);
+  // Takes `bytes` of staging for `stream`, within the server's and its
+  // tenant's share; RESOURCE_EXHAUSTED naming the limit otherwise.
+  Status Reserve(Stream* stream, int64_t bytes);
 
   const Limits& limits() const { return limits_; }
 
@@ -73,7 +79,11 @@ class UploadGate {
   std::condition_variable stop_cv_;
   bool stopping_ = false;
   std::set<Stream*> streams_;
-  std::map<std::string, int> tenant_uploads_;
+  struct TenantUse {
+    int uploads = 0;
+    int64_t staged_bytes = 0;
+  };
+  std::map<std::string, TenantUse> tenants_;
   int uploads_ = 0;
   int64_t staged_bytes_ = 0;
   std::thread watcher_;

@@ -16,6 +16,8 @@ using C = StatusCode;
 constexpr int kRetryTransient = 1;
 constexpr int kRetryUploadSlot = 5;
 constexpr int kRetryQueuePlace = 30;
+// A watcher leaves when its job ends or its client goes away.
+constexpr int kRetryWatcherSlot = 5;
 
 const std::vector<ReasonInfo> kReasons = {
     {Reason::kCancelled, "CANCELLED", C::kCancelled, 0},
@@ -60,6 +62,12 @@ const std::vector<ReasonInfo> kReasons = {
     {Reason::kResultsMissing, "RESULTS_MISSING", C::kDataLoss, 0},
     {Reason::kShuttingDown, "SHUTTING_DOWN", C::kUnavailable, kRetryTransient},
     {Reason::kMalformedJobId, "MALFORMED_JOB_ID", C::kInvalidArgument, 0},
+    {Reason::kTenantStagingFull, "TENANT_STAGING_FULL", C::kResourceExhausted,
+     kRetryUploadSlot},
+    {Reason::kWatchersBusy, "WATCHERS_BUSY", C::kResourceExhausted,
+     kRetryWatcherSlot},
+    {Reason::kTenantWatchersBusy, "TENANT_WATCHERS_BUSY", C::kResourceExhausted,
+     kRetryWatcherSlot},
 };
 
 // Separates the detail's parts; stripped from values so they cannot split.

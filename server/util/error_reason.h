@@ -56,6 +56,9 @@ enum class Reason {
   kResultsMissing,
   kShuttingDown,
   kMalformedJobId,
+  kTenantStagingFull,
+  kWatchersBusy,
+  kTenantWatchersBusy,
 };
 
 struct ReasonInfo {

@@ -51,10 +51,15 @@ TEST(ConnectionFlags, OutOfRangeValuesAreRefusedNamingTheFlag) {
     EXPECT_THAT(parsed.status().message(), HasSubstr(flag));
   }
   auto set = Parse(
-      {"--max-send-message-bytes", "4194304", "--grpc-max-threads", "64"});
+      {"--max-send-message-bytes", "4194304", "--grpc-max-threads", "128"});
   ASSERT_TRUE(set.ok()) << set.status().message();
   EXPECT_EQ(set->max_send_message_bytes, 4 << 20);
-  EXPECT_EQ(set->grpc_max_threads, 64);
+  EXPECT_EQ(set->grpc_max_threads, 128);
+  // Limits that contradict each other.
+  auto watchers = Parse({"--grpc-max-threads", "64"});  // 64 watchers
+  EXPECT_THAT(watchers.status().message(), HasSubstr("--tenant-max-watchers"));
+  auto share = Parse({"--tenant-max-staging-bytes", "1000"});
+  EXPECT_THAT(share.status().message(), HasSubstr("--max-upload-bytes"));
 }
 
 TEST(SummaryBound, DroppedPhotoWarningsAreCappedAndCounted) {
