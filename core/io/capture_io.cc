@@ -29,6 +29,12 @@ constexpr const char* kLightFile = "light_pos.txt";
 constexpr const char* kSizeFile = "image_size.txt";
 constexpr const char* kPowerFile = "light_power.txt";
 constexpr double kDefaultPower = 1500.0;  // the public light_pow default
+// Plausible set-ups (docs/capture-guide.md, "Calibration ranges"): a phone
+// and its flash 1 cm to 10 m from the material's centre, a light power up
+// to 1e7 (the public default is 1500). A finite value beyond, such as a
+// camera at 1e308 cm, is a broken file, not a capture.
+constexpr double kMinDistanceCm = 1, kMaxDistanceCm = 1000;
+constexpr double kMaxLightPower = 1e7;
 
 std::string Num(double v) {
   std::ostringstream s;
@@ -117,6 +123,14 @@ Status CheckPosition(const std::vector<double>& p, const std::string& where,
                                 " at or below the material surface (z must "
                                 "be > 0)");
   }
+  // libm's two-argument hypot does not overflow for finite input.
+  const double distance = std::hypot(std::hypot(p[0], p[1]), p[2]);
+  if (!(distance >= kMinDistanceCm && distance <= kMaxDistanceCm)) {
+    return InvalidArgumentError(
+        where + ": the " + what + " is " + Num(distance) +
+        " cm from the material's centre; a capture has it " +
+        Num(kMinDistanceCm) + " to " + Num(kMaxDistanceCm) + " cm away");
+  }
   return OkStatus();
 }
 
@@ -161,11 +175,12 @@ StatusOr<torch::Tensor> PowerTensor(std::vector<double> p,
                                 std::to_string(p.size()));
   }
   for (int k = 0; k < 3; ++k) {
-    if (!std::isfinite(p[k]) || p[k] <= 0) {
+    if (!std::isfinite(p[k]) || p[k] <= 0 || p[k] > kMaxLightPower) {
       return InvalidArgumentError(where +
-                                  ": light power must be positive, "
-                                  "got " +
-                                  Num(p[k]) + " in channel " + "RGB"[k]);
+                                  ": light power must be positive and at "
+                                  "most " +
+                                  Num(kMaxLightPower) + ", got " + Num(p[k]) +
+                                  " in channel " + "RGB"[k]);
     }
   }
   return torch::tensor(p, torch::kFloat64);

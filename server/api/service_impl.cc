@@ -25,6 +25,7 @@
 #include "server/metrics/upload_in_flight.h"
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
+#include "server/util/client_names.h"
 #include "server/util/clock.h"
 #include "server/util/error_reason.h"
 #include "server/util/files.h"
@@ -253,7 +254,8 @@ Status MaterialGanService::Submit(
   };
   if (holder) return answer_holder(*holder);
   MG_RETURN_IF_ERROR(
-      WithReason(CheckUploadedFiles(header, staging), Reason::kInvalidCapture));
+      WithReason(WithClientNames(CheckUploadedFiles(header, staging), staging),
+                 Reason::kInvalidCapture));
 
   JobRecord r;
   r.tenant = tenant;

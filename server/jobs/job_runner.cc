@@ -24,6 +24,7 @@
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/result_summary.h"
 #include "server/upload/image_header.h"
+#include "server/util/client_names.h"
 #include "server/util/files.h"
 
 namespace mg::server {
@@ -118,7 +119,11 @@ StatusOr<JobRunResult> JobRunner::Run(const JobRecord& record,
     return RunUnguarded(record, slot, progress, cancel);
   });
   ReturnDevice(slot);
-  return result;
+  if (result.ok()) return result;
+  // The job's error names its files as the client sent them.
+  const JobPaths paths = PathsFor(data_dir_, record.job.id());
+  return WithClientNames(WithClientNames(result.status(), paths.input),
+                         paths.dir);
 }
 
 StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
