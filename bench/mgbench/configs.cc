@@ -99,7 +99,7 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
         "schedule=alternate|joint|sequential, decay=constant|cosine, "
         "phase-steps=N, lr=X, beta1=X (below 1), lr-final=X, warmup=N, "
         "noise-lr=X, trials=N, "
-        "min=N, max=N, window=N, tol=X or vgg-views=N");
+        "min=N, max=N, window=N, tol=X, vgg-views=N or polish=0|1");
   };
   if (key == "schedule") {
     if (value == "alternate") {
@@ -153,6 +153,9 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     o.phase_steps = n;
   } else if (key == "vgg-views") {
     o.vgg_views = n;
+  } else if (key == "polish") {
+    if (n > 1) return bad();
+    o.refine_at_working = n == 1;
   } else {
     return bad();
   }

@@ -53,7 +53,8 @@ Options:
                      NAME+key=value+... changes options of NAME (e.g.
                      adaptive+lr=0.05+schedule=joint; keys: optimizer,
                      schedule, decay, phase-steps, lr, lr-final, warmup,
-                     noise-lr, beta1, trials, min, max, window, tol, vgg-views)
+                     noise-lr, beta1, trials, min, max, window, tol, vgg-views,
+                     polish)
   --snapshot-every N steps between error points
   --device D         cpu, cuda or cuda:N (matrix jobs and throughput)
   --budget-s S       throughput: skip jobs that would not fit

@@ -112,6 +112,51 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   EXPECT_NE(result->summary_json.find("MSE only"), std::string::npos);
 }
 
+// The polish stage (refine_at_working): per-pixel steps on the decoded
+// latent maps at the working resolution, which fit the photos better than
+// the generator's maps alone, and stay in the encoded range.
+TEST(Reconstruct, PolishFitsTheLatentMapsFurtherAtTheWorkingResolution) {
+  Model model = TinyModel(3);
+  Capture all = RenderedCapture(GroundTruthMaps(model, 11), 5);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.init = InitMode::kMean;
+  o.iterations = 30;
+  o.holdout = 1;
+  o.refine_resolutions = {};
+  o.refine_iterations = 40;
+  auto latent_only = Reconstruct(all, &model, o, nullptr, nullptr);
+  o.refine_at_working = true;
+  auto polished = Reconstruct(all, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(latent_only.ok()) << latent_only.status().ToString();
+  ASSERT_TRUE(polished.ok()) << polished.status().ToString();
+
+  // It starts where the latent fit ended: the hand-off keeps the maps
+  // (tilts past the bounded form's 0.85 disk and saturated channels
+  // included), so its first step's loss is the fit's last one.
+  double last_latent_mse = -1, first_polish_mse = -1;
+  int polish_steps = 0;
+  for (const auto& r : polished->history) {
+    if (r.stage == "polish") {
+      if (polish_steps++ == 0) first_polish_mse = r.mse;
+      EXPECT_EQ(r.resolution, polished->plan.working_resolution);
+    } else {
+      last_latent_mse = r.mse;
+    }
+  }
+  EXPECT_LT(first_polish_mse, 1.2 * last_latent_mse)
+      << "the polish lost the latent fit at its start";
+  EXPECT_EQ(polish_steps, 40);
+  for (const auto& r : latent_only->history) EXPECT_NE(r.stage, "polish");
+  EXPECT_EQ(polished->maps.size(-1), latent_only->maps.size(-1));
+
+  const Capture fitted = all.Select({0, 1, 2, 3});
+  const double before = Rmse(latent_only->renders, fitted.images);
+  const double after = Rmse(polished->renders, fitted.images);
+  EXPECT_LT(after, 0.9 * before) << "before " << before << " after " << after;
+  EXPECT_LE(polished->maps.abs().max().item<double>(), 1.0);
+}
+
 TEST(Reconstruct, PaperModePicksTheStartWithTheLowerFinalLoss) {
   Model model = TinyModel(5);
   Capture c = RenderedCapture(GroundTruthMaps(model, 2), 4);

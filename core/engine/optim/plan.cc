@@ -122,7 +122,10 @@ PlanStage PixelStage(const ReconstructOptions& o, StageKind kind,
       break;
     case StageKind::kPolish:
       s.name = stage::kPolish;
-      s.pixel_param = PixelParam::kBounded;
+      // Direct, as refinement is: the bounded form (pixel_maps.h) cannot
+      // hold latent maps tilted past its disk or saturated, and its start
+      // lost the latent fit (12x the loss on the tiny model's maps).
+      s.pixel_param = PixelParam::kDirect;
       s.lr = o.refine_lr;
       s.stop = FixedSteps(o.refine_iterations);
       break;
