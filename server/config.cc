@@ -12,6 +12,15 @@ namespace mg::server {
 
 namespace {
 
+// A reply must hold a DownloadResults chunk (1 MiB) and a full Job; gRPC
+// counts message sizes in an int; connection times go to gRPC in int
+// milliseconds.
+constexpr int64_t kMinSendMessageBytes = int64_t{2} << 20;
+constexpr int64_t kMaxMessageBytes = int64_t{1} << 30;
+constexpr double kMaxConnectionSeconds = 2e6;
+// The health service, a watcher and an upload at once, with room.
+constexpr int kMinGrpcThreads = 16;
+
 // Every option is reachable as --name, as `name = value` in the config file
 // and as MG_NAME (upper case, dashes to underscores) in the environment.
 template <typename T>
@@ -82,12 +91,40 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "max-staging-bytes", c.max_staging_bytes,
       "declared bytes of the uploads in progress, all tenants")
       ->check(CLI::PositiveNumber);
+  Add(app, "tenant-max-staging-bytes", c.tenant_max_staging_bytes,
+      "declared bytes of one tenant's uploads in progress")
+      ->check(CLI::PositiveNumber);
   Add(app, "upload-idle-timeout", c.upload_idle_timeout_s,
       "seconds an upload stream may send nothing before it is dropped")
       ->check(CLI::PositiveNumber);
   Add(app, "watch-heartbeat-seconds", c.watch_heartbeat_s,
       "seconds a WatchJob stream may carry no event before a heartbeat")
       ->check(CLI::Range(0.05, 3600.0));
+  Add(app, "max-send-message-bytes", c.max_send_message_bytes,
+      "bytes of one reply message; ListJobs pages are cut to fit")
+      ->check(CLI::Range(kMinSendMessageBytes, kMaxMessageBytes));
+  Add(app, "max-concurrent-streams", c.max_concurrent_streams,
+      "calls in progress on one client connection")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "max-connection-idle-seconds", c.max_connection_idle_s,
+      "a connection without calls this long is closed")
+      ->check(CLI::Range(1.0, kMaxConnectionSeconds));
+  Add(app, "max-connection-age-seconds", c.max_connection_age_s,
+      "a connection is asked to close after this long (clients reconnect)")
+      ->check(CLI::Range(1.0, kMaxConnectionSeconds));
+  Add(app, "max-connection-age-grace-seconds", c.max_connection_age_grace_s,
+      "calls still open at the age get this long before they are cut")
+      ->check(CLI::Range(0.0, kMaxConnectionSeconds));
+  Add(app, "grpc-max-threads", c.grpc_max_threads,
+      "threads for gRPC calls in progress; beyond, a call is "
+      "RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(kMinGrpcThreads, 100000));
+  Add(app, "tenant-max-watchers", c.tenant_max_watchers,
+      "WatchJob streams open at once per tenant")
+      ->check(CLI::Range(1, 100000));
+  Add(app, "job-max-watchers", c.job_max_watchers,
+      "WatchJob streams open at once per job")
+      ->check(CLI::Range(1, 100000));
   Add(app, "store", c.store,
       "job store: sqlite (DATA/jobs.db) or postgresql://USER@HOST:PORT/DB "
       "shared by replicas");
@@ -109,6 +146,11 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "max-job-memory", c.max_job_memory,
       "bytes a job may need at its estimated peak (0: 70% of the least of "
       "the cgroup limit, free address space and RAM, split between workers)")
+      ->check(CLI::NonNegativeNumber);
+  Add(app, "max-job-device-memory", c.max_job_device_memory,
+      "with --device cuda: GPU bytes a job's fit may need at its estimated "
+      "peak (0: 70% of the smallest GPU's memory, split between the workers "
+      "sharing a GPU)")
       ->check(CLI::NonNegativeNumber);
   Add(app, "limit-iterations", c.limit_iterations,
       "cap on options.iterations, max_iterations, refine_iterations (0: none)")
@@ -137,8 +179,26 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   }
   // Refused here, before anything is loaded: a CUDA request on a CPU-only
   // build fails at start-up, not at the first job.
-  if (auto devices = DevicesFor(c.device); !devices.ok())
-    return devices.status();
+  auto devices = DevicesFor(c.device);
+  if (!devices.ok()) return devices.status();
+  if (c.max_job_device_memory > 0 && devices->front().is_cpu()) {
+    return InvalidArgumentError(
+        "--max-job-device-memory prices GPU memory; it needs --device cuda");
+  }
+  if (c.tenant_max_watchers >= c.grpc_max_threads) {
+    return InvalidArgumentError(
+        "--tenant-max-watchers " + std::to_string(c.tenant_max_watchers) +
+        " must be below --grpc-max-threads " +
+        std::to_string(c.grpc_max_threads) +
+        ": each watcher holds a thread, and one tenant's must leave some");
+  }
+  if (c.tenant_max_staging_bytes < c.max_upload_bytes) {
+    return InvalidArgumentError(
+        "--tenant-max-staging-bytes " +
+        std::to_string(c.tenant_max_staging_bytes) +
+        " is below --max-upload-bytes " + std::to_string(c.max_upload_bytes) +
+        ": no tenant could upload a job of the largest size");
+  }
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgumentError("--tls-cert and --tls-key go together");
   }

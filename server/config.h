@@ -38,9 +38,25 @@ struct ServerConfig {
   int max_uploads = 64;
   int tenant_max_uploads = 16;
   int64_t max_staging_bytes = int64_t{4} << 30;
+  // A tenant's share of staging (issue 25): the others still upload.
+  int64_t tenant_max_staging_bytes = int64_t{1} << 30;
   double upload_idle_timeout_s = 60;
   // A WatchJob stream quiet this long gets a heartbeat event (issue 26).
   double watch_heartbeat_s = 20;
+  // What a client may hold of the gRPC server (issue 25,
+  // server/app/connection_limits.h): reply bytes (ListJobs pages are cut
+  // to fit), streams per connection, idle and total connection time (a
+  // stream still open at the age gets the grace, then resumes elsewhere),
+  // and threads for calls in progress.
+  int64_t max_send_message_bytes = int64_t{8} << 20;
+  int max_concurrent_streams = 100;
+  double max_connection_idle_s = 900;
+  double max_connection_age_s = 3600;
+  double max_connection_age_grace_s = 300;
+  int grpc_max_threads = 512;
+  // WatchJob streams open at once (issue 25, server/api/watcher_gate.h).
+  int tenant_max_watchers = 64;
+  int job_max_watchers = 16;
   // Scale-out (issue 15): "sqlite" (DATA/jobs.db, one server per data
   // folder) or a postgresql:// URL shared by replicas on one data folder.
   std::string store = "sqlite";
@@ -53,6 +69,7 @@ struct ServerConfig {
   double checkpoint_seconds = 2;       // progress marks while optimising
   int preview_resolution = 512;        // preview.png and turntable frames
   int64_t max_job_memory = 0;          // bytes; 0: DefaultJobMemoryBytes()
+  int64_t max_job_device_memory = 0;   // GPU bytes; 0: a share of the GPU's
   int limit_iterations = 1000000;      // 0: no cap
   int limit_resolution = 4096;         // 0: no cap
   double limit_time_budget_s = 86400;  // 0: no cap

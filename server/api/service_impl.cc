@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <random>
 
 #include "core/engine/catch_all.h"
 #include "core/io/capture_io.h"
@@ -19,10 +18,12 @@
 #include "server/api/server_info.h"
 #include "server/api/store_watch.h"
 #include "server/jobs/cache_key.h"
+#include "server/jobs/job_id.h"
 #include "server/jobs/job_options.h"
 #include "server/metrics/upload_in_flight.h"
 #include "server/upload/image_header.h"
 #include "server/upload/upload_receiver.h"
+#include "server/util/client_names.h"
 #include "server/util/clock.h"
 #include "server/util/error_reason.h"
 #include "server/util/files.h"
@@ -37,6 +38,9 @@ namespace {
 
 constexpr size_t kDownloadChunk = 1 << 20;
 constexpr int kDefaultPageSize = 50, kMaxPageSize = 500;
+// Room in a ListJobs reply beyond its jobs (the page token, framing), and
+// a repeated field's tag and length prefix per job.
+constexpr size_t kReplyHeadroomBytes = 64 << 10, kRepeatedFieldBytes = 16;
 
 // The stored outcome as the whole story, numbered after what the watcher
 // has seen so that a resuming watcher still gets it.
@@ -61,16 +65,6 @@ void WriteStoredOutcome(const JobRecord& record, int64_t after_seq,
 
 }  // namespace
 
-std::string NewJobId() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard<std::mutex> lock(mu);
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx",
-                static_cast<unsigned long long>(rng()));
-  return buf;
-}
-
 template <typename Body>
 grpc::Status MaterialGanService::Handle(const char* method,
                                         grpc::ServerContext* ctx, Body&& body) {
@@ -94,14 +88,35 @@ grpc::Status MaterialGanService::Handle(const char* method,
   if (!s.ok() && s.code() != StatusCode::kCancelled) {
     fields.code = code;
     ScopedLogFields code_scope(fields);
-    spdlog::info("{} ({})", HumanMessage(s), InfoOf(DetailOf(s).reason).name);
+    LogRefusal(s);
   }
   return ToGrpc(s);
 }
 
+void MaterialGanService::LogRefusal(const Status& s) {
+  const char* reason = InfoOf(DetailOf(s).reason).name;
+  if (s.code() != StatusCode::kUnauthenticated) {
+    spdlog::info("{} ({})", HumanMessage(s), reason);
+    return;
+  }
+  d_.metrics->auth_failures().Increment();
+  int64_t skipped = 0;
+  if (!auth_log_.Take(LogBudget::Clock::now(), &skipped)) return;
+  if (skipped == 0) {
+    spdlog::info("{} ({})", HumanMessage(s), reason);
+  } else {
+    spdlog::info(
+        "{} ({}; {} more since the last such line, not logged: see "
+        "mg_auth_failures_total)",
+        HumanMessage(s), reason, skipped);
+  }
+}
+
 StatusOr<JobRecord> MaterialGanService::OwnedJob(const std::string& tenant,
                                                  const std::string& id) {
-  if (id.empty()) return FieldError("id", "job id is empty");
+  // Before any look-up: a malformed id never reaches the store or a log
+  // line in full.
+  MG_RETURN_IF_ERROR(CheckJobId(id));
   MG_ASSIGN_OR_RETURN(JobRecord r, d_.store->Get(id));
   // The same answer as for an id that does not exist: other tenants' job
   // ids are not revealed.
@@ -140,16 +155,17 @@ Status MaterialGanService::CheckUploadedFiles(const pb::SubmitHeader& header,
 Status MaterialGanService::Submit(
     grpc::ServerContext* ctx, grpc::ServerReader<pb::SubmitJobRequest>* reader,
     const std::string& tenant, pb::Job* reply) {
-  // The idle clock runs from the first byte on, the header's wait too.
-  std::unique_ptr<UploadGate::Stream> stream =
-      uploads_.Watch([ctx] { ctx->TryCancel(); });
+  // The stream holds an upload slot from its start, and the idle clock
+  // runs from then on, the header's wait too.
+  MG_ASSIGN_OR_RETURN(std::unique_ptr<UploadGate::Stream> stream,
+                      uploads_.Open(tenant, [ctx] { ctx->TryCancel(); }));
   pb::SubmitJobRequest request;
   if (!reader->Read(&request) || !request.has_header()) {
     if (stream->timed_out()) return UploadIdleError();
     return InvalidArgumentError(
         "the first SubmitJob message must be the header");
   }
-  stream->Touch();
+  stream->Touch(request.ByteSizeLong());
   const pb::SubmitHeader header = request.header();
   MG_RETURN_IF_ERROR(ValidateJobOptions(header.options()));
   if (NeedsModel(header.options()) && d_.model_fingerprint.empty()) {
@@ -200,8 +216,7 @@ Status MaterialGanService::Submit(
     if (!room.ok()) MG_RETURN_IF_ERROR(find_holder());
     if (!room.ok() && !holder) return room;
   }
-  MG_RETURN_IF_ERROR(
-      uploads_.Reserve(stream.get(), tenant, upload.declared_bytes()));
+  MG_RETURN_IF_ERROR(uploads_.Reserve(stream.get(), upload.declared_bytes()));
 
   // From here on the staging folder is removed on every error path.
   struct Cleanup {
@@ -216,7 +231,7 @@ Status MaterialGanService::Submit(
     if (!request.has_chunk()) {
       return InvalidArgumentError("only one header per SubmitJob stream");
     }
-    stream->Touch();
+    stream->Touch(request.chunk().data().size());
     const double bytes = static_cast<double>(request.chunk().data().size());
     d_.metrics->upload_bytes().Increment(bytes);
     MG_RETURN_IF_ERROR(upload.Write(request.chunk()));
@@ -239,7 +254,8 @@ Status MaterialGanService::Submit(
   };
   if (holder) return answer_holder(*holder);
   MG_RETURN_IF_ERROR(
-      WithReason(CheckUploadedFiles(header, staging), Reason::kInvalidCapture));
+      WithReason(WithClientNames(CheckUploadedFiles(header, staging), staging),
+                 Reason::kInvalidCapture));
 
   JobRecord r;
   r.tenant = tenant;
@@ -302,6 +318,8 @@ grpc::Status MaterialGanService::WatchJob(
     grpc::ServerWriter<pb::JobEvent>* writer) {
   return Handle("WatchJob", ctx, [&](const std::string& tenant) -> Status {
     MG_ASSIGN_OR_RETURN(JobRecord r, OwnedJob(tenant, request->id()));
+    MG_ASSIGN_OR_RETURN(std::unique_ptr<WatcherGate::Ticket> place,
+                        watchers_.Enter(tenant, r.job.id()));
     return Watch(ctx, r, request->after_seq(), writer);
   });
 }
@@ -397,14 +415,25 @@ grpc::Status MaterialGanService::ListJobs(grpc::ServerContext* ctx,
     }
     q.limit = size + 1;
     MG_ASSIGN_OR_RETURN(std::vector<JobRecord> rows, d_.store->List(q));
-    for (int i = 0; i < static_cast<int>(rows.size()) && i < size; ++i) {
-      pb::Job* job = reply->add_jobs();
-      *job = rows[i].job;
-      if (request->view() == pb::JOB_VIEW_BASIC) job->clear_summary_json();
-      d_.scheduler->Decorate(job);
+    // A page ends at `size` jobs or before the reply outgrows what the
+    // server may send, whichever comes first; one job always fits (a
+    // summary is bounded: server/jobs/result_summary.h).
+    const size_t max_bytes =
+        static_cast<size_t>(d_.config->max_send_message_bytes) -
+        kReplyHeadroomBytes;
+    size_t bytes = 0;
+    int taken = 0;
+    for (; taken < static_cast<int>(rows.size()) && taken < size; ++taken) {
+      pb::Job job = rows[taken].job;
+      if (request->view() == pb::JOB_VIEW_BASIC) job.clear_summary_json();
+      d_.scheduler->Decorate(&job);
+      const size_t job_bytes = job.ByteSizeLong() + kRepeatedFieldBytes;
+      if (taken > 0 && bytes + job_bytes > max_bytes) break;
+      bytes += job_bytes;
+      *reply->add_jobs() = std::move(job);
     }
-    if (static_cast<int>(rows.size()) > size) {
-      reply->set_next_page_token(std::to_string(rows[size - 1].seq));
+    if (taken < static_cast<int>(rows.size())) {
+      reply->set_next_page_token(std::to_string(rows[taken - 1].seq));
     }
     return OkStatus();
   });
@@ -532,6 +561,7 @@ UploadGate::Limits MaterialGanService::UploadGateLimits(const ServerConfig& c) {
   limits.max_uploads = c.max_uploads;
   limits.tenant_max_uploads = c.tenant_max_uploads;
   limits.max_staging_bytes = c.max_staging_bytes;
+  limits.tenant_max_staging_bytes = c.tenant_max_staging_bytes;
   limits.idle_timeout_s = c.upload_idle_timeout_s;
   return limits;
 }

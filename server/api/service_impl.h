@@ -7,6 +7,7 @@
 
 #include "materialgan/v1/materialgan.grpc.pb.h"
 #include "server/api/auth.h"
+#include "server/api/watcher_gate.h"
 #include "server/config.h"
 #include "server/events/event_hub.h"
 #include "server/jobs/scheduler.h"
@@ -14,6 +15,7 @@
 #include "server/store/job_store.h"
 #include "server/upload/upload_gate.h"
 #include "server/upload/upload_receiver.h"
+#include "server/util/log_budget.h"
 
 namespace mg::server {
 
@@ -33,7 +35,10 @@ struct ServiceDeps {
 class MaterialGanService final : public pb::MaterialGan::Service {
  public:
   explicit MaterialGanService(const ServiceDeps& deps)
-      : d_(deps), uploads_(UploadGateLimits(*deps.config)) {}
+      : d_(deps),
+        uploads_(UploadGateLimits(*deps.config)),
+        watchers_({deps.config->tenant_max_watchers,
+                   deps.config->job_max_watchers}) {}
 
   grpc::Status SubmitJob(grpc::ServerContext* ctx,
                          grpc::ServerReader<pb::SubmitJobRequest>* reader,
@@ -88,10 +93,14 @@ class MaterialGanService final : public pb::MaterialGan::Service {
 
   UploadLimits upload_limits() const;
 
+  // Logs the refusal `s` of the call, failed authentications within
+  // auth_log_'s budget.
+  void LogRefusal(const Status& s);
+
   ServiceDeps d_;
   UploadGate uploads_;
+  WatcherGate watchers_;
+  LogBudget auth_log_{std::chrono::seconds(10)};
 };
-
-std::string NewJobId();
 
 }  // namespace mg::server

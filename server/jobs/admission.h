@@ -19,7 +19,10 @@ namespace mg::server {
 namespace pb = ::materialgan::v1;
 
 struct AdmissionLimits {
-  int64_t max_job_memory = 0;      // bytes of estimated peak per job
+  int64_t max_job_memory = 0;  // bytes of estimated peak per job
+  // Bytes of the fit's tensors per job on a GPU (CostEstimate::fit_bytes);
+  // 0: jobs run on the host, and max_job_memory prices the whole peak.
+  int64_t max_job_device_memory = 0;
   int limit_iterations = 0;        // main, max and refine steps; 0: no cap
   int limit_resolution = 0;        // working and refine sides; 0: no cap
   double limit_time_budget_s = 0;  // options.time_budget_s; 0: no cap
@@ -27,7 +30,9 @@ struct AdmissionLimits {
   double default_time_budget_s = 0;
 };
 
-// The limits of `config` (its --max-job-memory is set by then).
+// The limits of `config` (its --max-job-memory is set by then; a CUDA
+// server's --max-job-device-memory defaults to DefaultJobDeviceMemoryBytes,
+// server/util/job_memory.h).
 AdmissionLimits AdmissionLimitsFor(const ServerConfig& config);
 
 // What the estimate needs of the capture. Raw photos are counted at the

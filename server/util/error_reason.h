@@ -55,6 +55,10 @@ enum class Reason {
   kJobNotSucceeded,
   kResultsMissing,
   kShuttingDown,
+  kMalformedJobId,
+  kTenantStagingFull,
+  kWatchersBusy,
+  kTenantWatchersBusy,
 };
 
 struct ReasonInfo {

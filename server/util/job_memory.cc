@@ -8,6 +8,9 @@
 #include <limits>
 #include <string>
 
+#include "core/engine/device.h"
+#include "core/engine/device_memory.h"
+
 namespace mg::server {
 
 namespace {
@@ -61,6 +64,22 @@ int64_t DefaultJobMemoryBytes(int workers) {
       {CgroupLimitBytes(), AddressSpaceLeftBytes(), PhysicalMemoryBytes()});
   return static_cast<int64_t>(kSafeShare * static_cast<double>(usable) /
                               std::max(1, workers));
+}
+
+int64_t DefaultJobDeviceMemoryBytes(const std::string& device, int workers) {
+  auto devices = DevicesFor(device);
+  if (!devices.ok() || devices->empty() || !devices->front().is_cuda()) {
+    return 0;
+  }
+  int64_t smallest = kUnlimited;
+  for (const torch::Device& d : *devices) {
+    smallest = std::min(smallest, DeviceMemoryOf(d).total_bytes);
+  }
+  if (smallest <= 0 || smallest == kUnlimited) return 0;
+  const int64_t gpus = static_cast<int64_t>(devices->size());
+  const int64_t sharing = (std::max(1, workers) + gpus - 1) / gpus;
+  return static_cast<int64_t>(kSafeShare * static_cast<double>(smallest) /
+                              static_cast<double>(sharing));
 }
 
 }  // namespace mg::server

@@ -112,6 +112,51 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   EXPECT_NE(result->summary_json.find("MSE only"), std::string::npos);
 }
 
+// The polish stage (refine_at_working): per-pixel steps on the decoded
+// latent maps at the working resolution, which fit the photos better than
+// the generator's maps alone, and stay in the encoded range.
+TEST(Reconstruct, PolishFitsTheLatentMapsFurtherAtTheWorkingResolution) {
+  Model model = TinyModel(3);
+  Capture all = RenderedCapture(GroundTruthMaps(model, 11), 5);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.init = InitMode::kMean;
+  o.iterations = 30;
+  o.holdout = 1;
+  o.refine_resolutions = {};
+  o.refine_iterations = 40;
+  auto latent_only = Reconstruct(all, &model, o, nullptr, nullptr);
+  o.refine_at_working = true;
+  auto polished = Reconstruct(all, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(latent_only.ok()) << latent_only.status().ToString();
+  ASSERT_TRUE(polished.ok()) << polished.status().ToString();
+
+  // It starts where the latent fit ended: the hand-off keeps the maps
+  // (tilts past the bounded form's 0.85 disk and saturated channels
+  // included), so its first step's loss is the fit's last one.
+  double last_latent_mse = -1, first_polish_mse = -1;
+  int polish_steps = 0;
+  for (const auto& r : polished->history) {
+    if (r.stage == "polish") {
+      if (polish_steps++ == 0) first_polish_mse = r.mse;
+      EXPECT_EQ(r.resolution, polished->plan.working_resolution);
+    } else {
+      last_latent_mse = r.mse;
+    }
+  }
+  EXPECT_LT(first_polish_mse, 1.2 * last_latent_mse)
+      << "the polish lost the latent fit at its start";
+  EXPECT_EQ(polish_steps, 40);
+  for (const auto& r : latent_only->history) EXPECT_NE(r.stage, "polish");
+  EXPECT_EQ(polished->maps.size(-1), latent_only->maps.size(-1));
+
+  const Capture fitted = all.Select({0, 1, 2, 3});
+  const double before = Rmse(latent_only->renders, fitted.images);
+  const double after = Rmse(polished->renders, fitted.images);
+  EXPECT_LT(after, 0.9 * before) << "before " << before << " after " << after;
+  EXPECT_LE(polished->maps.abs().max().item<double>(), 1.0);
+}
+
 TEST(Reconstruct, PaperModePicksTheStartWithTheLowerFinalLoss) {
   Model model = TinyModel(5);
   Capture c = RenderedCapture(GroundTruthMaps(model, 2), 4);
@@ -176,6 +221,46 @@ TEST(Reconstruct, RefinementAddsStagesUpToTheRequestedResolution) {
   for (const auto& r : result->history)
     if (r.stage == "refine") refined.insert(r.resolution);
   EXPECT_EQ(refined, (std::set<int>{32, 64}));
+}
+
+// The public hand-off into refinement (reconstruct.cc, UpsampleMaps): the
+// maps go through 8-bit PNGs, floored, and a Lanczos-4 resize in 8 bits, so
+// a refinement that takes no step returns maps on the 8-bit grid, about
+// half a level below the main fit's maps on average (the floor); the float
+// hand-off keeps them off the grid.
+TEST(Reconstruct, PublicModeHandsRefinementEightBitFlooredMaps) {
+  Capture c = RenderedCapture(ProceduralMaps(32), 3);
+  ReconstructOptions o = RefinedPerPixel(5, 0);
+  o.refine_resolutions = {32};
+  auto float_handoff = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  o.public_mode = true;
+  auto public_handoff = Reconstruct(c, nullptr, o, nullptr, nullptr);
+  ASSERT_TRUE(float_handoff.ok()) << float_handoff.status().ToString();
+  ASSERT_TRUE(public_handoff.ok()) << public_handoff.status().ToString();
+  ASSERT_EQ(public_handoff->stages.size(), 2u);
+  ASSERT_EQ(public_handoff->stages[0].resolution, 16);
+  // Every channel but the renormalised normals: diffuse, roughness, specular.
+  auto levels = [](const torch::Tensor& maps) {
+    using torch::indexing::Slice;
+    auto kept = torch::cat({maps.index({Slice(), Slice(0, 3)}),
+                            maps.index({Slice(), Slice(5, 9)})},
+                           1);
+    return (kept.to(torch::kFloat64) + 1) / 2 * 255;
+  };
+  auto off_grid = [](const torch::Tensor& v) {
+    return ((v - v.round()).abs() > 1e-3)
+        .to(torch::kFloat64)
+        .mean()
+        .item<double>();
+  };
+  const torch::Tensor handed = levels(public_handoff->maps);
+  EXPECT_EQ(off_grid(handed), 0);
+  EXPECT_GT(off_grid(levels(float_handoff->maps)), 0.9);
+  const double floor_shift =
+      levels(public_handoff->stages[0].maps).mean().item<double>() -
+      handed.mean().item<double>();
+  EXPECT_GT(floor_shift, 0.3) << "8-bit levels: floored, not rounded";
+  EXPECT_LT(floor_shift, 0.7);
 }
 
 struct EventLog : ProgressSink {
