@@ -10,6 +10,7 @@
 #include "server/app/logging.h"
 #include "server/jobs/admission.h"
 #include "server/jobs/cache_key.h"
+#include "server/jobs/heap_release.h"
 #include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_paths.h"
@@ -442,6 +443,7 @@ void Scheduler::WorkerLoop() {
     if (Status s = CatchAll("worker", execute); !s.ok()) {
       LogJob(spdlog::level::err, id, "{}", s.ToString());
     }
+    ReleaseFreeHeap();  // the job's memory is freed by now
     metrics_->WorkerFinished();
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -553,6 +555,7 @@ void Scheduler::ClusterWorkerLoop() {
         id, [this, id](LeaseKeeper::Verdict v) { OnLeaseVerdict(id, v); });
     metrics_->WorkerStarted();
     Run(std::move(r), run);
+    ReleaseFreeHeap();  // the job's memory is freed by now
     metrics_->WorkerFinished();
     leases_->Untrack(id);
     {
