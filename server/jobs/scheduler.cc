@@ -9,6 +9,7 @@
 #include "core/engine/catch_all.h"
 #include "server/jobs/admission.h"
 #include "server/jobs/cache_key.h"
+#include "server/jobs/heap_release.h"
 #include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_progress.h"
@@ -416,6 +417,7 @@ void Scheduler::WorkerLoop() {
     if (Status s = CatchAll("worker", execute); !s.ok()) {
       LogJob(spdlog::level::err, id, "{}", s.ToString());
     }
+    ReleaseFreeHeap();  // the job's memory is freed by now
     metrics_->WorkerFinished();
     leases_->Untrack(id);
     {
