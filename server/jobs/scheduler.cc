@@ -478,6 +478,9 @@ void Scheduler::Announce(const JobRecord& r, const std::string& message,
     std::string outcome = StateName(state);
     for (char& c : outcome) c = static_cast<char>(tolower(c));
     metrics_->jobs_finished(outcome).Increment();
+    // Before the event: a client that saw the job end scrapes counts that
+    // include it.
+    RefreshGauges();
   }
   PublishState(r, message, eta_seconds);
   LogJob(state == pb::FAILED ? spdlog::level::warn : spdlog::level::info,
