@@ -33,7 +33,7 @@ class CliConventions : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   // mgclient with the server and the token file.
   static ClientResult Client(std::vector<std::string> rest) {

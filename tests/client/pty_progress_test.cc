@@ -32,7 +32,7 @@ class PseudoTerminal : public ::testing::TestWithParam<int> {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static inline std::string root_;
   static inline ServerProcess* server_ = nullptr;

@@ -43,7 +43,7 @@ class ApiAdditions : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   // Submits the capture as a per-pixel job and waits for it to succeed.
   static pb::Job RunJob(const std::string& label) {

@@ -32,7 +32,7 @@ class BadInput : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   // Submits `files` as a registered per-pixel capture.
   grpc::Status Submit(const std::map<std::string, std::string>& files,

@@ -28,7 +28,7 @@ class ClientHuman : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static std::vector<std::string> Args(std::vector<std::string> rest) {
     std::vector<std::string> a = {"--server", server_->address()};

@@ -76,7 +76,7 @@ TEST(Durability, AcceptedUploadsAndResultsAreSyncedToDisk) {
     EXPECT_TRUE(synced.count(Inode(p)))
         << p << " was not fsynced before the job SUCCEEDED";
   EXPECT_TRUE(synced.count(Inode(dir)));
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

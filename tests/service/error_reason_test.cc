@@ -191,7 +191,7 @@ TEST(StructuredErrors, RawRefusalCarriesGoogleRpcStatus) {
   ASSERT_TRUE(status.details(0).UnpackTo(&info));
   EXPECT_EQ(info.reason(), "UNAUTHENTICATED");
   EXPECT_FALSE(info.domain().empty());
-  std::filesystem::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -112,7 +112,7 @@ TEST(EtaAccuracy, PerPixelOnTheBundledSample) {
   options.add_refine_resolutions(256);
   options.set_refine_iterations(40);
   ExpectHonestEtas(server, options, 3);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 TEST(EtaAccuracy, SmallMaterialGanOnTheBundledSample) {
@@ -129,7 +129,7 @@ TEST(EtaAccuracy, SmallMaterialGanOnTheBundledSample) {
   options.set_refine_iterations(20);
   // Its runs of 2-3 s settle later (measured: 11.9 s, 4.3 s, then 2.6 s).
   ExpectHonestEtas(server, options, 3);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -135,7 +135,7 @@ TEST(Eta, UnseenMaterialGanJobsCountTheStartsTheirPlanRuns) {
        {"adaptive, 40 steps", job(pb::ADAPTIVE, 40), side},
        {"paper, 40 steps", job(pb::PAPER, 40), side}},
       step, &*model);
-  fs::remove_all(root);
+  mg::testing::RemoveTree(root);
 }
 
 // A profile: 1 s decode, 8 s of 100 optimiser steps, 1 s write.

@@ -35,7 +35,7 @@ class FairClaims : public ::testing::TestWithParam<std::string> {
   void TearDown() override {
     server_.reset();
     pg_.reset();
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   pb::Job Submit(int iterations, const std::string& token) {
     pb::SubmitHeader header;

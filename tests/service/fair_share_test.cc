@@ -86,7 +86,7 @@ class FairShare : public ::testing::Test {
     std::ofstream(root_ + "/tokens")
         << std::string(kHog) + " hog\n" + kOther + " other\n";
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static void TearDownTestSuite() { RemoveTree(root_); }
   static Files Good() { return ReadFolder(root_ + "/capture"); }
   static grpc::Status SubmitGood(ServerProcess* server,
                                  const std::string& token) {

@@ -45,6 +45,15 @@ std::string MakeTempDir(const std::string& prefix) {
   return mkdtemp(tmpl.data());
 }
 
+void RemoveTree(const std::string& dir) {
+  constexpr int kAttempts = 5;
+  for (int i = 0; i < kAttempts; ++i) {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    if (!ec) return;
+  }
+}
+
 namespace {
 
 pid_t Spawn(const std::vector<std::string>& argv, const std::string& out,

@@ -19,6 +19,9 @@ namespace pb = ::materialgan::v1;
 
 int FreePort();
 std::string MakeTempDir(const std::string& prefix);
+// Removes `dir` without throwing. A server still running may rename files
+// in it while it is walked (events.tmp -> events), so it retries.
+void RemoveTree(const std::string& dir);
 
 class ServerProcess {
  public:

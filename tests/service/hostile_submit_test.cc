@@ -137,7 +137,7 @@ class HostileSubmit : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static Files Good() { return ReadFolder(root_ + "/capture"); }
   static grpc::Status Submit(const Files& files, pb::SubmitHeader header = {},
@@ -608,7 +608,7 @@ TEST(DataDirectory, SecondServerExitsAndChangesNothing) {
   EXPECT_EQ(done.attempts(), 1);  // never requeued by the second server
   EXPECT_TRUE(
       WaitForState(stub.get(), in_flight.job().id(), pb::SUCCEEDED, 120));
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 std::string Slurp(const std::string& path) {
@@ -619,21 +619,31 @@ std::string Slurp(const std::string& path) {
 TEST(Tokens, ClearTextWarningOffLoopbackOnly) {
   const std::string root = MakeTempDir("mg-cleartext-");
   std::ofstream(root + "/tokens") << "t1 alice\n";
-  // Runs for two seconds on every interface, then SIGTERM.
+  // On every interface until the warning shows (start-up is slow on a loaded
+  // machine), then SIGTERM through `timeout`, which passes it on.
   const std::string cmd =
-      "timeout -s TERM 2 " + std::string(MG_BINARY_DIR) +
+      "timeout -s TERM 120 " + std::string(MG_BINARY_DIR) +
       "/server/mgserver --listen 0.0.0.0:" + std::to_string(FreePort()) +
       " --data " + root + "/data --metrics-listen off --tokens " + root +
-      "/tokens > " + root + "/log 2>&1";
-  std::system(cmd.c_str());
+      "/tokens > " + root + "/log 2>&1 & echo $! > " + root + "/pid";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string warning = "tokens without TLS";
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (Slurp(root + "/log").find(warning) == std::string::npos &&
+         std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::system(("kill $(cat " + root + "/pid); while kill -0 $(cat " + root +
+               "/pid) 2>/dev/null; do sleep 0.1; done")
+                  .c_str());
   EXPECT_NE(Slurp(root + "/log").find(warning), std::string::npos)
       << Slurp(root + "/log");
   ServerProcess loopback(root + "/data2", {"--tokens", root + "/tokens"});
   ASSERT_TRUE(loopback.Start()) << loopback.log_path();
   EXPECT_EQ(Slurp(loopback.log_path()).find(warning), std::string::npos);
   loopback.Terminate();
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

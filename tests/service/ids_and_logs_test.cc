@@ -96,7 +96,7 @@ class IdsAndLogs : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static std::string Log() {
     std::ifstream in(server_->log_path());
@@ -214,7 +214,7 @@ TEST(TextLog, MessagesAreEscapedAndCut) {
   std::stringstream text;
   text << in.rdbuf();
   EXPECT_THAT(text.str(), HasSubstr("bytes cut]"));
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 TEST_F(IdsAndLogs, SubmittedJobsGetNewIds) {

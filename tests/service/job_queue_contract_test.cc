@@ -40,7 +40,7 @@ class JobQueueContract : public ::testing::TestWithParam<std::string> {
     a_.reset();
     b_.reset();
     pg_.reset();
-    std::filesystem::remove_all(root_);
+    RemoveTree(root_);
   }
   std::string MarkPath(const std::string& id) const {
     return root_ + "/mark-" + id;

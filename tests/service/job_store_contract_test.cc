@@ -53,7 +53,7 @@ class JobStoreContract : public ::testing::TestWithParam<std::string> {
   void TearDown() override {
     store_.reset();
     pg_.reset();
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   JobRecord Insert(const std::string& id, const std::string& tenant,
                    pb::JobState state = pb::QUEUED) {

@@ -55,7 +55,7 @@ class LanguageExamples : public ::testing::TestWithParam<Example> {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   // A capture of its own for each example.
   std::string Args(const std::string& token, const std::string& out) const {

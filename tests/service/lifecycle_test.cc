@@ -26,7 +26,7 @@ class Lifecycle : public ::testing::Test {
     WriteSyntheticCapture(root_ + "/capture", 3, kSize);
     files_ = ReadFolder(root_ + "/capture");
   }
-  void TearDown() override { fs::remove_all(root_); }
+  void TearDown() override { RemoveTree(root_); }
 
   pb::Job Submit(pb::MaterialGan::Stub* stub, int iterations, int seed) {
     pb::SubmitHeader header;

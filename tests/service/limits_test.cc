@@ -24,7 +24,7 @@ class Limits : public ::testing::Test {
     files_ = ReadFolder(root_ + "/capture");
     std::ofstream(root_ + "/tokens") << "alice-token alice\nbob-token bob\n";
   }
-  void TearDown() override { fs::remove_all(root_); }
+  void TearDown() override { RemoveTree(root_); }
 
   grpc::Status Submit(const ServerProcess& server, int iterations, int seed,
                       const std::string& token, pb::Job* job) {

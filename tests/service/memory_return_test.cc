@@ -59,7 +59,7 @@ TEST(MemoryReturn, IdleResidentSetComesBackAfterALargeJob) {
       << " MiB, idle after the job " << idle / kMiB << " MiB";
   std::printf("resident: start-up %.0f MiB, job peak %.0f MiB, idle %.0f MiB\n",
               start_up / kMiB, peak / kMiB, idle / kMiB);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ TEST(MetricsLeader, OneReplicaExportsTheClusterGauges) {
       << "the survivor did not take over: leader " << Sample(*survivor, kLeader)
       << ", succeeded " << Sample(*survivor, kSucceeded);
   replicas.clear();
-  std::filesystem::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -61,7 +61,7 @@ TEST(Metrics, ExposedAndValidByPromtool) {
   std::ifstream log(root + "/promtool.log");
   std::string out((std::istreambuf_iterator<char>(log)), {});
   EXPECT_EQ(rc, 0) << out;
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 // go-grpc-prometheus' names and labels, so that stock gRPC dashboards work:
@@ -136,7 +136,7 @@ TEST(Metrics, GrpcServerMetricsAreGoGrpcPrometheusOnes) {
                          "/metrics.txt > /dev/null 2>&1")
                             .c_str()),
             0);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ TEST(ModelCache, UpgradedModelRunsAgainPerPixelStaysCached) {
   EXPECT_FALSE(job.from_cache()) << "served the old model's result";
   ASSERT_NO_FATAL_FAILURE(RunToSuccess(upgraded, pixel, files, &job));
   EXPECT_TRUE(job.from_cache());
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 void Cancel(const ServerProcess& server, const std::string& id) {
@@ -132,7 +132,7 @@ TEST(ModelCache, AJobIsCachedUnderTheModelThatRanIt) {
   ASSERT_TRUE(b->Start()) << b->log_path();
   ASSERT_NO_FATAL_FAILURE(RunToSuccess(*b, gan, files, &job));
   EXPECT_TRUE(job.from_cache());
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ class PlausibleCapture : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static grpc::Status Submit(const Files& files, pb::Job* job) {
     pb::SubmitHeader h;

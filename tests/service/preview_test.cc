@@ -77,7 +77,7 @@ TEST(RelitPreview, SucceededJobDownloadsPreviewAndTurntable) {
   int frames = 0;
   for (cv::Mat f; capture.read(f); ++frames) ASSERT_EQ(f.cols, 512);
   EXPECT_EQ(frames, 2);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

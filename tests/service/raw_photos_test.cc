@@ -25,7 +25,7 @@ class RawPhotos : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static pb::SubmitHeader RawHeader(const SyntheticScene& scene) {
     pb::SubmitHeader header;

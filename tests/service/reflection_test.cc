@@ -53,7 +53,7 @@ TEST(Reflection, AClientWithoutGeneratedCodeCallsGetServerInfo) {
   EXPECT_FALSE(
       answer.at("server_info").at("version").get<std::string>().empty());
   EXPECT_EQ(answer.at("server_info").at("store"), "sqlite");
-  std::filesystem::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

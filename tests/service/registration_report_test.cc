@@ -49,7 +49,7 @@ class RegistrationReportUpload : public ::testing::Test {
   }
   static void TearDownTestSuite() {
     delete server_;
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   static grpc::Status SubmitWithReport(const std::string& report,
                                        pb::Job* job) {

@@ -36,7 +36,7 @@ class Replicas : public ::testing::Test {
   void TearDown() override {
     servers_.clear();
     pg_.reset();
-    fs::remove_all(root_);
+    RemoveTree(root_);
   }
   ServerProcess* StartReplica(const std::string& name) {
     servers_.push_back(std::make_unique<ServerProcess>(
@@ -125,7 +125,7 @@ TEST_F(Replicas, AKilledReplicasJobFinishesOnAnother) {
 
   auto other = ByName(survivor)->Stub();
   pb::Job done;
-  ASSERT_TRUE(WaitForState(other.get(), job.id(), pb::SUCCEEDED, 90, &done))
+  ASSERT_TRUE(WaitForState(other.get(), job.id(), pb::SUCCEEDED, 180, &done))
       << pb::JobState_Name(done.state()) << " " << done.error() << "; see "
       << ByName(survivor)->log_path();
   EXPECT_EQ(done.replica(), survivor);

@@ -30,7 +30,7 @@ class RunHardening : public ::testing::Test {
     WriteSyntheticCapture(root_ + "/capture", 3, kSize);
     files_ = ReadFolder(root_ + "/capture");
   }
-  void TearDown() override { fs::remove_all(root_); }
+  void TearDown() override { RemoveTree(root_); }
 
   grpc::Status Submit(pb::MaterialGan::Stub* stub, pb::JobOptions options,
                       pb::Job* job) {

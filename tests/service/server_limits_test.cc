@@ -129,7 +129,7 @@ TEST(ListJobsPages, AHugePageIsCutByBytesAndContinuesWithItsToken) {
   } while (!token.empty());
   EXPECT_GT(pages, 1);  // 12 x 200 KiB does not fit one 2 MiB reply
   EXPECT_EQ(listed, submitted);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 // An HTTP/2 frame header: 24-bit length, type, flags, stream 0.
@@ -208,7 +208,7 @@ TEST(PingFlood, TheFloodingConnectionIsClosed) {
   auto ctx = Context();
   pb::ServerInfo info;
   EXPECT_TRUE(server.Stub()->GetServerInfo(ctx.get(), {}, &info).ok());
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

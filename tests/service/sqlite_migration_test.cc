@@ -82,7 +82,7 @@ class SqliteMigration : public ::testing::Test {
     InsertOld(db, "interrupted", pb::RUNNING, "");
     sqlite3_close(db);
   }
-  void TearDown() override { std::filesystem::remove_all(root_); }
+  void TearDown() override { RemoveTree(root_); }
 
   std::string root_, path_;
 };

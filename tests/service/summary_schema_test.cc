@@ -49,7 +49,7 @@ TEST(SummarySchema, AcceptsTheServersSummaryAndRefusesBrokenOnes) {
   for (const json& bad : {no_method, text_count, unknown_key, unknown_loss}) {
     EXPECT_NE(SummarySchemaViolations({bad.dump()}), "") << bad.dump();
   }
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -117,7 +117,7 @@ TEST(Tenants, IsolationAndAuthentication) {
   EXPECT_EQ(purge.exit_code, 0) << purge.err;
   EXPECT_TRUE(WaitForState(stub.get(), job.id(), pb::SUCCEEDED, 60, nullptr,
                            "alice-token"));
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -38,7 +38,7 @@ TEST(TinyModel, MaterialGanJobSucceeds) {
   auto summary = nlohmann::json::parse(
       std::ifstream(fs::path(root) / "out" / "summary.json"));
   EXPECT_EQ(summary.at("method"), "materialgan");
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

@@ -45,7 +45,7 @@ TEST(Upload, FilesOfSeveralChunksArriveWhole) {
   grpc::Status s = SubmitCapture(stub.get(), capture, PerPixel(1, 32), &job);
   ASSERT_TRUE(s.ok()) << s.error_message();
   EXPECT_EQ(job.input_bytes(), total);
-  fs::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace

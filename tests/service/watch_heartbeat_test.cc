@@ -67,7 +67,7 @@ TEST(WatchHeartbeat, AQuietStreamGetsHeartbeats) {
     pb::Job ignored;
     EXPECT_TRUE(stub->CancelJob(cancel_ctx.get(), cancel, &ignored).ok());
   }
-  std::filesystem::remove_all(root);
+  RemoveTree(root);
 }
 
 }  // namespace
