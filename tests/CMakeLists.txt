@@ -1,6 +1,7 @@
 # One GoogleTest binary per folder: tests/<area>/*.cc -> test_<area>.
 # tests/fixtures/ holds generators run at test time (not a test binary) and
-# the files the tests read; tests/fuzz/ is its own clang project (scripts/fuzz).
+# the files the tests read; tests/fuzz/ is its own clang project (scripts/fuzz),
+# whose committed seeds the normal build replays (fuzz_replay, below).
 include(GoogleTest)
 # The executables each area's tests run: building test_<area> builds them,
 # so ctest never runs a stale or missing tool.
@@ -70,6 +71,28 @@ foreach(dir ${MG_TEST_DIRS})
     endif()
   endif()
 endforeach()
+
+# The fuzz targets' committed seeds on the normal build: every target's
+# properties hold on every seed (tests/fuzz/replay_main.cc). One binary, each
+# target's entry point renamed to MgFuzz_<target>.
+if(TARGET mg_service)
+  set(MG_FUZZ_TARGETS upload_header image_header calibration capture_json
+                      registration_report torch_file)
+  set(replay_sources fuzz/replay_main.cc)
+  foreach(t ${MG_FUZZ_TARGETS})
+    list(APPEND replay_sources fuzz/${t}_fuzzer.cc)
+    set_source_files_properties(fuzz/${t}_fuzzer.cc PROPERTIES
+      COMPILE_DEFINITIONS LLVMFuzzerTestOneInput=MgFuzz_${t})
+  endforeach()
+  add_executable(fuzz_replay ${replay_sources})
+  target_link_libraries(fuzz_replay PRIVATE mg_io mg_service)
+  mg_compile_as_glue(fuzz_replay)
+  foreach(t ${MG_FUZZ_TARGETS})
+    add_test(NAME FuzzSeeds.${t}
+             COMMAND fuzz_replay ${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t})
+    set_tests_properties(FuzzSeeds.${t} PROPERTIES LABELS io)
+  endforeach()
+endif()
 
 # scripts/mutate's list stays current: every edit still applies to this tree
 # and every test it names exists (the mutation run itself is by hand).

@@ -1,7 +1,8 @@
 # libFuzzer targets for the parsers that read what clients send: the
 # SubmitJob header checks, image headers, calibration files, capture JSON,
 # the registration report and the torch.save reader. A project of its own (scripts/fuzz configures
-# it with clang in build-fuzz/), never part of the main build or CI.
+# it with clang in build-fuzz/); the main build replays the committed seeds
+# (fuzz_replay, tests/CMakeLists.txt).
 cmake_minimum_required(VERSION 3.18)
 project(mgfuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
@@ -42,6 +43,7 @@ add_library(mgfuzz_code STATIC
   ${MG_ROOT}/server/jobs/job_options.cc
   ${MG_ROOT}/server/upload/image_header.cc
   ${MG_ROOT}/server/upload/upload_receiver.cc
+  ${MG_ROOT}/server/util/error_reason.cc
   ${MG_ROOT}/server/util/files.cc
   ${MG_ROOT}/server/util/utf8.cc)
 target_include_directories(mgfuzz_code PUBLIC ${MG_ROOT} ${MG_PROTO_OUT})

@@ -10,6 +10,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = mg::fuzz::WriteInput("capture.json", data, size);
   mg::CaptureLoadOptions options;
   options.load_images = false;
-  (void)mg::LoadCapture(path, options);
+  auto capture = mg::LoadCapture(path, options);
+  if (!capture.ok()) {
+    mg::fuzz::CheckRefusal(capture.status());
+    return 0;
+  }
+  if (capture->lighting.num_views() < 1) __builtin_trap();
   return 0;
 }
