@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "server/jobs/progress_mark.h"
 #include "tests/service/harness.h"
@@ -89,6 +91,71 @@ TEST_F(Quarantine, OnlyRunsWithoutProgressCountAndTheyReset) {
   EXPECT_EQ(r.job.finished_unix_ms(), 1000);
   EXPECT_NE(r.job.error().find("crashed the server 2 times"),
             std::string::npos);
+}
+
+// What one run of a job reports, as Reconstruct does: each stage announced
+// (a kStage event), then its steps from `first` to `last`; `last` 0 means
+// the stage announced and then the run died.
+struct StageRun {
+  std::string stage, start;
+  int resolution, first, last;
+};
+
+ProgressMark RunStages(const std::string& path,
+                       const std::vector<StageRun>& stages) {
+  EXPECT_TRUE(BeginRun(path).ok());
+  RecordingSink next;
+  ProgressCheckpoint checkpoint(path, ReadProgressMark(path), 0, &next);
+  checkpoint.OnProgress(Step("decode", 0));
+  EXPECT_TRUE(checkpoint.Commit().ok());
+  for (const StageRun& s : stages) {
+    ProgressEvent announce;
+    announce.kind = ProgressKind::kStage;
+    announce.stage = s.stage;
+    announce.start = s.start;
+    announce.resolution = s.resolution;
+    checkpoint.OnProgress(announce);
+    for (int i = s.first; i <= s.last && s.last > 0; ++i) {
+      ProgressEvent e = announce;
+      e.kind = ProgressKind::kStep;
+      e.iteration = i;
+      checkpoint.OnProgress(e);
+    }
+  }
+  return ReadProgressMark(path);
+}
+
+TEST_F(Quarantine, MarksFollowStagesSoAKillDuringRefinementIsProgress) {
+  // Run 1: both trials, the main fit to step 300, then killed at step 30 of
+  // the refinement to 512^2.
+  const StageRun trial{"trial", "mean+specular", 256, 1, 80};
+  const StageRun main_fit{"optimise", "mean", 256, 1, 300};
+  ProgressMark first =
+      RunStages(path_, {trial, main_fit, {"refine", "mean", 512, 1, 30}});
+  ASSERT_TRUE(Advanced(first));
+  // Run 2 redoes the trials (they keep no checkpoint), finds the main fit
+  // done in its checkpoint (announced, no steps) and resumes the refinement
+  // at step 21: a few steps past 30 is further, although 35 < 300 and the
+  // trials ended lower than where run 1 stopped.
+  StageRun main_done = main_fit;
+  main_done.last = 0;
+  const ProgressMark second =
+      RunStages(path_, {trial, main_done, {"refine", "mean", 512, 21, 35}});
+  EXPECT_TRUE(Advanced(second)) << "a kill during refinement is no crash";
+  EXPECT_GT(second.reached, first.reached);
+  // Run 3 dies during the trials again: behind the refinement, a crash.
+  const ProgressMark third =
+      RunStages(path_, {{"trial", "mean+specular", 256, 1, 80}});
+  EXPECT_FALSE(Advanced(third));
+  EXPECT_EQ(third.reached, second.reached);
+  // Run 4 gets to the next refinement, 1024^2: further than any step of
+  // 512^2, whatever the step numbers.
+  const ProgressMark fourth =
+      RunStages(path_, {trial,
+                        main_done,
+                        {"refine", "mean", 512, 36, 0},
+                        {"refine", "mean", 1024, 1, 2}});
+  EXPECT_TRUE(Advanced(fourth));
 }
 
 TEST_F(Quarantine, WritesAreThrottledWhileOptimising) {
