@@ -72,6 +72,17 @@ foreach(dir ${MG_TEST_DIRS})
   endif()
 endforeach()
 
+# The tenant and quota suites once more with every server on PostgreSQL
+# (MG_TEST_STORE, tests/service/harness.cc): isolation, idempotency keys
+# across tenants and quotas under racing submits hold on both stores.
+if(TARGET test_service)
+  gtest_discover_tests(test_service DISCOVERY_TIMEOUT 60
+    TEST_PREFIX "OnPostgres/"
+    TEST_FILTER "Tenants.*:Limits.*:HostileSubmit.*:FairShare.*"
+    PROPERTIES LABELS service ENVIRONMENT MG_TEST_STORE=postgresql
+               FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endif()
+
 # The fuzz targets' committed seeds on the normal build: every target's
 # properties hold on every seed (tests/fuzz/replay_main.cc). One binary, each
 # target's entry point renamed to MgFuzz_<target>.

@@ -14,6 +14,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
@@ -21,6 +23,7 @@
 
 #include "client/upload.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/service/postgres_server.h"
 #include "tests/service/summary_schema.h"
 
 namespace mg::testing {
@@ -104,6 +107,28 @@ std::shared_ptr<grpc::Channel> FastChannel(const std::string& address) {
       std::move(interceptors));
 }
 
+// MG_TEST_STORE=postgresql: a server started without --store keeps its jobs
+// in a throw-away PostgreSQL instead of its data dir's SQLite file, one
+// database per data dir, so that a restarted server finds its jobs again.
+// ctest runs the tenant and quota suites so (tests/CMakeLists.txt). "" with
+// *why set when PostgreSQL does not start.
+std::string TestStoreUrl(const std::string& data_dir, std::string* why) {
+  static std::mutex mu;
+  static std::unique_ptr<PostgresServer> pg;
+  static std::map<std::string, std::string> urls;
+  std::lock_guard<std::mutex> lock(mu);
+  if (!pg) pg = PostgresServer::Start(why);
+  if (!pg) return "";
+  std::string& url = urls[data_dir];
+  if (url.empty()) url = pg->NewDatabase();
+  return url;
+}
+
+bool OnTestPostgres() {
+  const char* store = std::getenv("MG_TEST_STORE");
+  return store && std::string(store) == "postgresql";
+}
+
 }  // namespace
 
 ServerProcess::ServerProcess(std::string data_dir,
@@ -155,6 +180,16 @@ ServerProcess::Started ServerProcess::StartOnce() {
     argv.insert(argv.end(), {"--preview-resolution", "64"});
   }
   argv.insert(argv.end(), args_.begin(), args_.end());
+  if (OnTestPostgres() &&
+      std::find(args_.begin(), args_.end(), "--store") == args_.end()) {
+    std::string why;
+    const std::string url = TestStoreUrl(data_dir_, &why);
+    if (url.empty()) {
+      std::ofstream(log_) << "MG_TEST_STORE=postgresql: " << why << "\n";
+      return Started::kFailed;
+    }
+    argv.insert(argv.end(), {"--store", url});
+  }
   pid_ = Spawn(argv, log_, log_, {});
   auto channel = FastChannel(address());
   auto health = grpc::health::v1::Health::NewStub(channel);

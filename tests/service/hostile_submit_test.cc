@@ -53,12 +53,29 @@ bool Serving(const ServerProcess& server) {
          resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
 }
 
+// Whether `dir` holds no file (or is absent). Empty folders do not count: a
+// server on a shared store stages under a folder of its replica's name.
 bool FolderEmpty(const std::string& dir) {
   std::error_code ec;
-  return !fs::exists(dir, ec) || fs::is_empty(dir, ec);
+  for (auto it = fs::recursive_directory_iterator(dir, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (!it->is_directory(ec)) return false;
+  }
+  return true;
 }
 
-// Polls until `dir` is empty or absent.
+// What is left in `dir`, for a failure message.
+std::string Listing(const std::string& dir) {
+  std::string names;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    names += it->path().string() + "\n";
+  }
+  return names;
+}
+
+// Polls until `dir` holds no file.
 bool WaitEmpty(const std::string& dir, double seconds) {
   auto deadline = std::chrono::steady_clock::now() +
                   std::chrono::milliseconds(static_cast<int>(seconds * 1000));
@@ -350,7 +367,8 @@ TEST_F(HostileSubmit, CraftedRequestsAreRefusedWithTheirCode) {
     EXPECT_THAT(s, HasReason(c.reason)) << s.error_message().substr(0, 300);
     EXPECT_TRUE(Serving(*server_));
   }
-  EXPECT_TRUE(WaitEmpty(server_->data_dir() + "/staging", 5));
+  EXPECT_TRUE(WaitEmpty(server_->data_dir() + "/staging", 5))
+      << Listing(server_->data_dir() + "/staging");
 }
 
 TEST_F(HostileSubmit, OtherTenantsJobsDoNotExist) {
@@ -482,7 +500,7 @@ TEST_F(HostileSubmit, VanishedAndIdleUploadsLeaveNothing) {
     EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED);
     EXPECT_THAT(s, HasReason(""));  // gRPC's own: the client cancelled
   }
-  EXPECT_TRUE(WaitEmpty(staging, 5));
+  EXPECT_TRUE(WaitEmpty(staging, 5)) << Listing(staging);
   {
     // Sends half, then nothing: dropped after --upload-idle-timeout 5.
     OpenUpload upload(stub.get(), h, Good(), kAlice);
@@ -501,7 +519,7 @@ TEST_F(HostileSubmit, VanishedAndIdleUploadsLeaveNothing) {
     EXPECT_THAT(s, HasReason(""));
     EXPECT_LT(waited, 10);
   }
-  EXPECT_TRUE(WaitEmpty(staging, 5));
+  EXPECT_TRUE(WaitEmpty(staging, 5)) << Listing(staging);
   // Nothing was committed, and the server answers.
   auto ctx = Context(kAlice);
   pb::ListJobsRequest req;
