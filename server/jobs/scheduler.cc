@@ -302,17 +302,24 @@ void Scheduler::Decorate(pb::Job* job) {
 }
 
 double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
-  // Jobs ahead share the workers; this job's own run comes after them.
-  double ahead = 0;
+  // The workers as they free up: first after the rest of the runs in
+  // progress, then each job ahead takes the worker free first, and this
+  // job's own run follows on the next one.
+  std::vector<double> free_at(std::max(1, config_.workers), 0.0);
+  for (const auto& [running_id, run] : running_) {
+    *std::min_element(free_at.begin(), free_at.end()) +=
+        std::max(0.0, run->live.eta_seconds());
+  }
   *position = 0;
   for (const std::string& q : queue_) {
     auto opts = queued_options_.find(q);
-    double est = opts == queued_options_.end()
-                     ? 0
-                     : eta_->EstimateJobSeconds(opts->second.options,
-                                                opts->second.shape);
-    if (q == id) return ahead / std::max(1, config_.workers) + est;
-    ahead += est;
+    const double est = opts == queued_options_.end()
+                           ? 0
+                           : eta_->EstimateJobSeconds(opts->second.options,
+                                                      opts->second.shape);
+    double& next_free = *std::min_element(free_at.begin(), free_at.end());
+    if (q == id) return next_free + est;
+    next_free += est;
     ++*position;
   }
   return -1;

@@ -103,6 +103,9 @@ class Scheduler {
                     double eta_seconds);
   void RefreshGauges();
   void RemoveJobFiles(const std::string& id);
+  // A queued job's place in queue_ and the seconds until it ends: the rest
+  // of the runs in progress and the jobs ahead, on --workers workers; -1
+  // when it is not in queue_.
   double QueuedEtaLocked(const std::string& id, int* position) const;
   // The shape of `job`'s committed upload (the plan of an unseen
   // configuration reads its photo size).
