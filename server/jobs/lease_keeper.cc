@@ -2,7 +2,22 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
+#include <cstring>
+
 namespace mg::server {
+
+namespace {
+
+// Test hook (tests/service/lease_loss_test.cc): MG_FAULT_INJECTION=
+// renewal-fails makes every renewal fail while the replica stays alive, as
+// a store out of reach would.
+bool RenewalsFailForTests() {
+  const char* fault = std::getenv("MG_FAULT_INJECTION");
+  return fault && std::strcmp(fault, "renewal-fails") == 0;
+}
+
+}  // namespace
 
 LeaseKeeper::LeaseKeeper(JobStore* store, double lease_seconds,
                          JobStore::CrashVerdict quarantine,
@@ -11,6 +26,7 @@ LeaseKeeper::LeaseKeeper(JobStore* store, double lease_seconds,
       lease_ms_(static_cast<int64_t>(lease_seconds * 1000)),
       quarantine_(std::move(quarantine)),
       on_requeued_(std::move(on_requeued)),
+      renewals_fail_(RenewalsFailForTests()),
       last_renewed_(std::chrono::steady_clock::now()) {
   thread_ = std::thread([this] { Loop(); });
 }
@@ -85,7 +101,10 @@ void LeaseKeeper::RenewOnce() {
     std::lock_guard<std::mutex> lock(mu_);
     for (const auto& [id, cb] : tracked_) ids.push_back(id);
   }
-  StatusOr<std::vector<LeaseCheck>> checks = store_->Renew(ids, lease_ms_);
+  StatusOr<std::vector<LeaseCheck>> checks =
+      renewals_fail_ ? StatusOr<std::vector<LeaseCheck>>(
+                           AbortedError("renewal refused (injected fault)"))
+                     : store_->Renew(ids, lease_ms_);
   std::vector<std::pair<OnVerdict, Verdict>> verdicts;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -47,6 +47,7 @@ class LeaseKeeper {
   const int64_t lease_ms_;
   const JobStore::CrashVerdict quarantine_;
   std::function<void(const JobRecord&)> on_requeued_;
+  const bool renewals_fail_;  // the test hook in lease_keeper.cc
   std::mutex mu_;
   std::map<std::string, OnVerdict> tracked_;
   std::chrono::steady_clock::time_point last_renewed_;

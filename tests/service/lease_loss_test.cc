@@ -1,0 +1,87 @@
+// A replica that loses its lease while alive (every renewal fails, as with
+// a store out of reach) stops the run before the lease can pass to another
+// replica, and leaves the job's files as they were: the next holder's run
+// resumes from them (server/jobs/lease_keeper.h).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include "tests/service/harness.h"
+
+namespace mg::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kEndless = 1'000'000;
+// Renewals every 2 s; the run stops once none succeeded for 4 s, and the
+// lease expires 6 s after the claim: the files are checked in between.
+constexpr char kLeaseSeconds[] = "6";
+
+// What a run writes, as a comparable value: each file's size and time.
+std::string FilesOf(const std::string& job_dir) {
+  std::string state;
+  for (const char* name : {"checkpoint.pt", "progress", "output"}) {
+    const fs::path p = fs::path(job_dir) / name;
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
+        state += e.path().string() + "\n";
+      }
+    } else if (fs::exists(p, ec)) {
+      state += p.string() + " " + std::to_string(fs::file_size(p, ec)) + " " +
+               std::to_string(
+                   fs::last_write_time(p, ec).time_since_epoch().count()) +
+               "\n";
+    }
+  }
+  return state;
+}
+
+bool LogShows(const ServerProcess& server, const std::string& text,
+              double seconds) {
+  const auto give_up = std::chrono::steady_clock::now() +
+                       std::chrono::milliseconds(int(seconds * 1000));
+  while (std::chrono::steady_clock::now() < give_up) {
+    std::ifstream log(server.log_path());
+    const std::string lines((std::istreambuf_iterator<char>(log)), {});
+    if (lines.find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+TEST(LeaseLoss, ARunWhoseRenewalsFailStopsAndLeavesItsFilesAlone) {
+  const std::string root = MakeTempDir("mg-lease-loss-");
+  WriteSyntheticCapture(root + "/capture", 3, 32);
+  ScopedFault fault("renewal-fails");  // the server inherits it
+  ServerProcess server(root + "/data",
+                       {"--workers", "1", "--lease-seconds", kLeaseSeconds});
+  ASSERT_TRUE(server.Start()) << server.log_path();
+  auto stub = server.Stub();
+  pb::Job job;
+  ASSERT_TRUE(
+      SubmitCapture(stub.get(), root + "/capture", PerPixel(kEndless, 32), &job)
+          .ok());
+  ASSERT_TRUE(WaitForState(stub.get(), job.id(), pb::RUNNING, 30));
+  ASSERT_TRUE(LogShows(server, "lease lost: stopping the run", 20))
+      << server.log_path();
+  // The engine stops at its next step (milliseconds at 32^2).
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const std::string job_dir = server.data_dir() + "/jobs/" + job.id();
+  const std::string stopped = FilesOf(job_dir);
+  EXPECT_NE(stopped.find("checkpoint.pt"), std::string::npos)
+      << "the run checkpointed before it lost the lease:\n"
+      << stopped;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(FilesOf(job_dir), stopped)
+      << "a run without its lease went on writing";
+  RemoveTree(root);
+}
+
+}  // namespace
+}  // namespace mg::testing
