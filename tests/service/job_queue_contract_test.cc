@@ -182,6 +182,34 @@ TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
 }
 
+TEST_P(JobQueueContract, AStaleAttemptOfTheSameReplicaNameCannotCommit) {
+  // A replica restarted under its old name runs the job again as attempt 2
+  // while the old process lives on: its late commit of attempt 1 fails
+  // although the replica names match. The attempt fences it.
+  Queue("j");
+  auto got = a_->Claim(/*lease_ms=*/1);
+  ASSERT_TRUE(got.ok() && got->has_value());
+  JobRecord stale = **got;
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto requeued = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
+  ASSERT_TRUE(requeued.ok());
+  ASSERT_EQ(requeued->size(), 1u);
+  std::unique_ptr<JobStore> restarted = OpenStore("replica-a");
+  ASSERT_TRUE(restarted);
+  auto resumed = restarted->Claim(kLeaseMs);
+  ASSERT_TRUE(resumed.ok() && resumed->has_value());
+  EXPECT_EQ((*resumed)->job.replica(), stale.job.replica());
+  EXPECT_EQ((*resumed)->job.attempts(), 2);
+
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
+  EXPECT_EQ(a_->Get("j")->job.state(), pb::RUNNING);
+  JobRecord run = **resumed;
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(restarted->Update(run).ok());
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
 TEST_P(JobQueueContract, CrashesAcrossReplicasQuarantineAtTheLimit) {
   Queue("poison");
   for (int crash = 1; crash <= 2; ++crash) {
