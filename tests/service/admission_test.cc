@@ -174,7 +174,7 @@ nlohmann::json Measure(const std::vector<std::string>& args) {
 
 TEST(Admission, EstimateIsNeverBelowTheMeasuredPeak) {
   struct Config {
-    const char* name;
+    std::string name;
     std::vector<std::string> args;
   };
   std::vector<Config> configs = {
@@ -190,7 +190,8 @@ TEST(Admission, EstimateIsNeverBelowTheMeasuredPeak) {
        {"--views 3 --photo 512 --working-resolution 32 --iterations 5",
         "--refine 0"}},
   };
-  const std::string model = mg::testing::MakeTempDir("mg-cost-") + "/model";
+  const std::string models = mg::testing::MakeTempDir("mg-cost-");
+  const std::string model = models + "/model";
   if (mg::testing::MakeTinyModel(model, 3)) {
     configs.push_back(
         {"materialgan 32^2 model, 3 views 64 px",
@@ -199,20 +200,35 @@ TEST(Admission, EstimateIsNeverBelowTheMeasuredPeak) {
   } else {
     ADD_FAILURE() << "no tiny model: " << model << ".log";
   }
+  // With VGG-19 (the loss the public model ships with), whose activations
+  // per view and pixel weigh most at the larger size.
+  for (int resolution : {32, 64}) {
+    const std::string vgg_model = models + "/vgg" + std::to_string(resolution);
+    if (!mg::testing::MakeTinyModel(
+            vgg_model, 4, "--vgg --resolution " + std::to_string(resolution))) {
+      ADD_FAILURE() << "no tiny model: " << vgg_model << ".log";
+      continue;
+    }
+    configs.push_back(
+        {"materialgan+vgg " + std::to_string(resolution) + "^2, 7 views",
+         {"--method materialgan --model " + vgg_model,
+          "--views 7 --photo " + std::to_string(resolution) +
+              " --iterations 5 --trial-iterations 5 --refine 0"}});
+  }
   for (const Config& c : configs) {
     SCOPED_TRACE(c.name);
     nlohmann::json m = Measure(c.args);
     ASSERT_TRUE(m.is_object()) << "mgcost failed";
     const double estimated = m["estimated_peak_bytes"].get<double>();
     const double measured = m["measured_peak_bytes"].get<double>();
-    std::printf("%-42s estimated %7.1f MB measured %7.1f MB\n", c.name,
+    std::printf("%-42s estimated %7.1f MB measured %7.1f MB\n", c.name.c_str(),
                 estimated / 1e6, measured / 1e6);
     EXPECT_GT(measured, 0);
     EXPECT_GE(estimated, measured);
     // Not so loose that it refuses what fits: within 4x + 200 MB.
     EXPECT_LE(estimated, 4 * measured + 200e6);
   }
-  fs::remove_all(fs::path(model).parent_path());
+  fs::remove_all(models);
 }
 
 }  // namespace

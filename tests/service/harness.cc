@@ -299,12 +299,14 @@ void WriteSyntheticCapture(const std::string& dir, int n, int size, int seed) {
   std::ofstream(dir + "/light_power.txt") << "1500.0,1500.0,1500.0\n";
 }
 
-bool MakeTinyModel(const std::string& dir, int seed) {
+bool MakeTinyModel(const std::string& dir, int seed,
+                   const std::string& extra_args) {
   const std::string cmd = "/usr/bin/python3 " + std::string(MG_SOURCE_DIR) +
                           "/tests/fixtures/make_tiny_model.py --out " + dir +
                           " --resolution 32 --max-channels 32 --fmaps-base "
                           "512 --seed " +
-                          std::to_string(seed) + " > " + dir + ".log 2>&1";
+                          std::to_string(seed) + " " + extra_args + " > " +
+                          dir + ".log 2>&1";
   return std::system(cmd.c_str()) == 0;
 }
 

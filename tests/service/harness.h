@@ -76,10 +76,12 @@ ClientResult RunClient(const std::vector<std::string>& args,
 void WriteSyntheticCapture(const std::string& dir, int n, int size,
                            int seed = 1);
 
-// A random-weight 32^2 model directory (tests/fixtures/make_tiny_model.py);
+// A random-weight model directory (tests/fixtures/make_tiny_model.py), 32^2
+// unless `extra_args` says otherwise (e.g. "--resolution 64 --vgg");
 // different seeds give different files. False when the script failed (its
 // output is in DIR.log).
-bool MakeTinyModel(const std::string& dir, int seed);
+bool MakeTinyModel(const std::string& dir, int seed,
+                   const std::string& extra_args = "");
 
 // Uploads `files` (name -> bytes) with `header` as mgclient does (see
 // client::UploadBytes); returns the status.
