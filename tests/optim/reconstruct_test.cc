@@ -19,6 +19,7 @@
 namespace mg {
 namespace {
 
+using testing::ClampedLikeTheLatentPath;
 using testing::ProceduralMaps;
 using testing::RenderedCapture;
 using testing::Rmse;
@@ -36,7 +37,7 @@ torch::Tensor GroundTruthMaps(const Model& model, int64_t seed) {
   w = 0.5 * (w + model.MeanLatent());
   std::vector<torch::Tensor> noise;
   for (auto& n : g.ZeroNoise(1)) noise.push_back(0.5 * torch::randn_like(n));
-  return ClampEncodedMaps(g.Synthesis(w, noise), RoughnessClamp::kLatent);
+  return ClampedLikeTheLatentPath(g.Synthesis(w, noise));
 }
 
 double RenderError(const torch::Tensor& maps, const Capture& capture) {
@@ -90,10 +91,8 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   auto result = Reconstruct(all, &model, o, nullptr, nullptr);
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   torch::NoGradGuard no_grad;
-  auto start_maps =
-      ClampEncodedMaps(model.generator->Synthesis(
-                           model.MeanLatent(), model.generator->ZeroNoise(1)),
-                       RoughnessClamp::kLatent);
+  auto start_maps = ClampedLikeTheLatentPath(model.generator->Synthesis(
+      model.MeanLatent(), model.generator->ZeroNoise(1)));
   const double start_map_rmse = Rmse(start_maps, truth);
   const double final_map_rmse = Rmse(result->maps, truth);
   // Five collocated flash views leave some diffuse/specular trade-off

@@ -34,11 +34,21 @@ inline Model TinyModel(uint64_t seed, double roughness = 0,
   return m;
 }
 
+// Ground truth clamped as the latent path's maps are: every channel to
+// [-1, 1], roughness (channel 5, after diffuse 0-2 and normal 3-4) to
+// [-0.5, 0.5]. Written out here, not with the product's ClampEncodedMaps,
+// so that a wrong clamp there cannot agree with itself.
+inline torch::Tensor ClampedLikeTheLatentPath(const torch::Tensor& maps) {
+  torch::Tensor out = maps.clamp(-1, 1);
+  out.select(1, 5).clamp_(-0.5, 0.5);
+  return out;
+}
+
 // Maps [1,9,R,R] of `start` through the model's generator.
 inline torch::Tensor MapsOf(const Model& model, const LatentStart& start) {
   torch::NoGradGuard no_grad;
-  return ClampEncodedMaps(model.generator->Synthesis(start.wplus, start.noise),
-                          RoughnessClamp::kLatent);
+  return ClampedLikeTheLatentPath(
+      model.generator->Synthesis(start.wplus, start.noise));
 }
 
 // A latent well away from the mean: the mean plus a random mapped z.
