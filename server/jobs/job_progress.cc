@@ -27,7 +27,7 @@ void LiveProgress::set_progress(pb::JobProgress p) {
 
 JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,
                          EventHub* hub, ServiceMetrics* metrics,
-                         EtaEstimator* eta, LiveProgress* live)
+                         EtaEstimator* eta, LiveProgress* live, Now now)
     : job_id_(std::move(job_id)),
       options_(options),
       method_(NormalizeJobOptions(options).method()),
@@ -35,7 +35,8 @@ JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,
       metrics_(metrics),
       eta_(eta),
       live_(live),
-      stage_entered_(Clock::now()) {
+      now_(std::move(now)),
+      stage_entered_(now_()) {
   timeline_.emplace_back();  // the time before the first event
 }
 
@@ -73,7 +74,7 @@ void JobProgress::TrackStage(const ProgressEvent& e, Clock::time_point now) {
 }
 
 void JobProgress::OnProgress(const ProgressEvent& e) {
-  const Clock::time_point now = Clock::now();
+  const Clock::time_point now = now_();
   TrackStage(e, now);
   if (e.kind == ProgressKind::kStep) {
     metrics_->optimizer_iterations().Increment();
@@ -126,7 +127,7 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
 }
 
 void JobProgress::Finish(bool completed) {
-  CloseStage("", Clock::now());
+  CloseStage("", now_());
   metrics_->ClearJobLoss(job_id_);
   if (completed) eta_->ObserveRun(options_, timeline_);
 }

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -32,8 +33,12 @@ class LiveProgress {
 
 class JobProgress : public ProgressSink {
  public:
+  using Clock = std::chrono::steady_clock;
+  // Stage timings read `now` (a test's own clock; the steady clock else).
+  using Now = std::function<Clock::time_point()>;
   JobProgress(std::string job_id, const pb::JobOptions& options, EventHub* hub,
-              ServiceMetrics* metrics, EtaEstimator* eta, LiveProgress* live);
+              ServiceMetrics* metrics, EtaEstimator* eta, LiveProgress* live,
+              Now now = Clock::now);
 
   void OnProgress(const ProgressEvent& event) override;
   // Closes the current stage's timing and clears the loss gauges; a
@@ -44,7 +49,6 @@ class JobProgress : public ProgressSink {
   const std::string& stage() const { return timeline_.back().stage; }
 
  private:
-  using Clock = std::chrono::steady_clock;
   // Ends the current stage in the timeline when `e` starts another one.
   void TrackStage(const ProgressEvent& e, Clock::time_point now);
   // Closes the current stage at `now`; when the next one has another name
@@ -59,6 +63,7 @@ class JobProgress : public ProgressSink {
   ServiceMetrics* metrics_;
   EtaEstimator* eta_;
   LiveProgress* live_;
+  Now now_;
   // The run's stages so far; the last is the current one, entered at
   // `stage_entered_`. The first, unnamed, covers the time before the first
   // event. The metric times a name across its consecutive stages (refine

@@ -6,23 +6,21 @@
 #include "server/util/error_reason.h"
 namespace mg::server {
 
-namespace {
-
-int64_t NowNs() {
+int64_t UploadGate::SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
-}  // namespace
-
 UploadGate::Stream::Stream(UploadGate* gate, std::function<void()> cancel)
-    : gate_(gate), cancel_(std::move(cancel)), last_touch_ns_(NowNs()) {}
+    : gate_(gate),
+      cancel_(std::move(cancel)),
+      last_touch_ns_(gate->limits_.now_ns()) {}
 
 UploadGate::Stream::~Stream() { gate_->Release(this); }
 
 void UploadGate::Stream::Touch(size_t bytes) {
-  if (bytes > 0) last_touch_ns_.store(NowNs());
+  if (bytes > 0) last_touch_ns_.store(gate_->limits_.now_ns());
 }
 
 UploadGate::UploadGate(const Limits& limits) : limits_(limits) {
@@ -116,7 +114,7 @@ void UploadGate::WatchLoop() {
       std::clamp<int64_t>(timeout_ns / 4, 1'000'000, 1'000'000'000));
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_cv_.wait_for(lock, period, [this] { return stopping_; })) {
-    const int64_t now = NowNs();
+    const int64_t now = limits_.now_ns();
     for (Stream* s : streams_) {
       if (!s->timed_out_ && !s->received_ &&
           now - s->last_touch_ns_.load() > timeout_ns) {

@@ -22,12 +22,15 @@ namespace mg::server {
 
 class UploadGate {
  public:
+  static int64_t SteadyNowNs();
   struct Limits {
     int max_uploads = 64;
     int tenant_max_uploads = 16;
     int64_t max_staging_bytes = int64_t{4} << 30;
     int64_t tenant_max_staging_bytes = int64_t{1} << 30;
     double idle_timeout_s = 60;
+    // The idle clock, in nanoseconds (a test's own; the steady clock else).
+    std::function<int64_t()> now_ns = SteadyNowNs;
   };
 
   // One upload stream; destroying it gives back its slot and bytes.

@@ -76,43 +76,52 @@ TEST(JobProgress, LiveProgressFollowsTheSteps) {
   EXPECT_EQ(live.progress().budget(), 4);
 }
 
-// A first run of 40 ms of "optimise" then 20 ms of "write": the second run
-// of the same options (another seed) is timed by that profile at every
-// event, where the first run had only the engine's estimate.
+// A first run of 40 ms of "optimise" then 20 ms of "write", on a clock the
+// test moves: the second run of the same options (another seed) is timed by
+// that profile at every event, where the first run had only the engine's
+// estimate.
 TEST(JobProgress, ASecondRunIsTimedByTheFirstRunsProfile) {
   EventHub hub;
   ServiceMetrics metrics("test");
   EtaEstimator eta;
+  JobProgress::Clock::time_point now{};
+  auto pass = [&](int ms) { now += std::chrono::milliseconds(ms); };
   auto run = [&](uint64_t seed, std::vector<double>* etas) {
     pb::JobOptions o = Options();
     o.set_seed(seed);
     LiveProgress live;
-    JobProgress progress("j", o, &hub, &metrics, &eta, &live);
+    JobProgress progress("j", o, &hub, &metrics, &eta, &live,
+                         [&] { return now; });
+    ProgressEvent optimise;
+    optimise.kind = ProgressKind::kStage;
+    optimise.stage = "optimise";
+    optimise.resolution = 32;  // as its steps
+    progress.OnProgress(optimise);
     for (int i = 1; i <= 4; ++i) {
+      pass(10);  // a step's event comes when it is done
       progress.OnProgress(Step("optimise", i, 4));
       etas->push_back(live.eta_seconds());
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     ProgressEvent write;
     write.kind = ProgressKind::kStage;
     write.stage = "write";
     progress.OnProgress(write);
     etas->push_back(live.eta_seconds());
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    pass(20);
     progress.Finish(true);
   };
   std::vector<double> first, second;
   run(1, &first);
   EXPECT_LT(first.front(), 0);  // no engine estimate, no profile: unknown
-  const double total = eta.EstimateJobSeconds(Options());
-  EXPECT_GT(total, 0.055);  // the whole first run, seed ignored
-  EXPECT_LT(total, 0.5);
+  // The whole first run, seed ignored.
+  EXPECT_NEAR(eta.EstimateJobSeconds(Options()), 0.060, 1e-9);
   run(2, &second);
-  // After step 1 of 4 three steps (~30 ms) and the write (~20 ms) remain;
-  // at the write only the write does.
-  EXPECT_NEAR(second[0], 0.050, 0.03);
-  EXPECT_GT(second[0], second[3]);
-  EXPECT_NEAR(second[4], 0.020, 0.015);
+  // At the first run's pace: after step k of 4, 4 - k steps of 10 ms and
+  // the write's 20 ms remain; at the write only the write does.
+  for (int k = 1; k <= 4; ++k) {
+    EXPECT_NEAR(second[k - 1], 0.010 * (4 - k) + 0.020, 1e-9) << "step " << k;
+  }
+  EXPECT_NEAR(second[4], 0.020, 1e-9);
 }
 
 }  // namespace

@@ -69,9 +69,13 @@ TEST(UploadGate, ATenantsShareLeavesStagingForOthers) {
   EXPECT_TRUE(gate.Reserve(a3.get(), 30).ok());
 }
 
+// On a clock the test moves, so that a slow machine cannot make a busy
+// stream look idle; the gate's watcher reads it on its own thread.
 TEST(UploadGate, CancelsStreamsThatSendNoBytes) {
+  std::atomic<int64_t> now_ns{0};
   UploadGate::Limits limits;
   limits.idle_timeout_s = 0.2;
+  limits.now_ns = [&] { return now_ns.load(); };
   UploadGate gate(limits);
   std::atomic<int> idle_cancels{0}, busy_cancels{0}, done_cancels{0},
       empty_cancels{0};
@@ -81,9 +85,15 @@ TEST(UploadGate, CancelsStreamsThatSendNoBytes) {
   auto empty = gate.Open("t", [&] { ++empty_cancels; }).value();
   done->Received();
   for (int i = 0; i < 10; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(60));
+    now_ns += 60'000'000;  // 60 ms between chunks, under the 200 ms timeout
     busy->Touch(1);
     empty->Touch(0);  // an empty chunk
+    // The watcher looks every 50 ms (a quarter of the timeout).
+    std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  }
+  // However slowly the watcher's thread gets its turn on a loaded machine.
+  for (int i = 0; i < 100 && (idle_cancels == 0 || empty_cancels == 0); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_EQ(idle_cancels.load(), 1);  // once, however long it stays idle
   EXPECT_TRUE(idle->timed_out());
