@@ -38,13 +38,17 @@ class Replicas : public ::testing::Test {
     pg_.reset();
     RemoveTree(root_);
   }
-  ServerProcess* StartReplica(const std::string& name) {
+  // `lease_seconds` empty: the server's default lease (30 s).
+  ServerProcess* StartReplica(
+      const std::string& name,
+      const std::string& lease_seconds = kLeaseSeconds) {
+    std::vector<std::string> args = {"--store", url_,        "--replica",
+                                     name,      "--workers", "1"};
+    if (!lease_seconds.empty()) {
+      args.insert(args.end(), {"--lease-seconds", lease_seconds});
+    }
     servers_.push_back(std::make_unique<ServerProcess>(
-        root_ + "/data",
-        std::vector<std::string>{"--store", url_, "--replica", name,
-                                 "--lease-seconds", kLeaseSeconds, "--workers",
-                                 "1"},
-        root_ + "/" + name + ".log"));
+        root_ + "/data", args, root_ + "/" + name + ".log"));
     ServerProcess* s = servers_.back().get();
     EXPECT_TRUE(s->Start()) << "see " << s->log_path();
     return s;
@@ -215,8 +219,10 @@ TEST_F(Replicas, GracefulHandBacksNeverCount) {
 }
 
 TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
-  ServerProcess* a = StartReplica("a");
-  StartReplica("b");
+  // At the default lease: the cancel travels by notification, not by a
+  // renewal every 10 s.
+  ServerProcess* a = StartReplica("a", "");
+  StartReplica("b", "");
   pb::Job job = Submit(a, kEndless, 1);
   pb::Job running;
   ASSERT_TRUE(
@@ -237,8 +243,9 @@ TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
   double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
-  // The run stops at its next step once the notification arrives: well
-  // within a lease, not after it expired.
+  // The run stops at its next step once the notification arrives. The
+  // margin: mgclient's start and connection (under 1 s on a loaded 2-core
+  // machine) and GetJob's polling; a renewal-paced cancel would take 10 s.
   EXPECT_LT(seconds, 5.0);
   // The watcher on the other replica sees the end.
   pb::JobEvent e;
