@@ -91,10 +91,14 @@ std::string Slurp(const std::string& path) {
 }
 
 // Reconnect quickly: the server comes up while the test already polls it.
+// gRPC's minimum reconnect backoff is also the least time one connection
+// attempt gets: at 50 ms a loaded machine's handshake timed out
+// ("connection attempt timed out before receiving SETTINGS frame").
 std::shared_ptr<grpc::Channel> FastChannel(const std::string& address) {
+  constexpr int kConnectAttemptMs = 20'000;  // gRPC's default
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
-  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, kConnectAttemptMs);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
   // Every summary a test receives is checked against the published schema
   // (tests/service/summary_schema.h).
