@@ -5,7 +5,7 @@
 include(GoogleTest)
 # The executables each area's tests run: building test_<area> builds them,
 # so ctest never runs a stale or missing tool.
-set(MG_TEST_TOOLS_service mgserver mgclient mg_fsync_log)
+set(MG_TEST_TOOLS_service mgserver mgclient mgcost mg_fsync_log)
 set(MG_TEST_TOOLS_deploy mgserver mgclient)
 set(MG_TEST_TOOLS_client mgserver mgclient)
 set(MG_TEST_TOOLS_bench mgbench)

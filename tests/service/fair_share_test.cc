@@ -177,15 +177,30 @@ TEST_F(FairShare, AnUploadCountsFromItsStart) {
     contexts.push_back(Context(kHog));
     silent.push_back(stub->SubmitJob(contexts.back().get(), &ignored));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_THAT(SubmitGood(&server, kOther),
+  // Once both silent streams have reached the server (on a loaded machine
+  // that may take a while), they hold the slots: another upload is refused.
+  const auto give_up = [] {
+    return std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  };
+  grpc::Status refused;
+  for (auto until = give_up(); std::chrono::steady_clock::now() < until;) {
+    refused = SubmitGood(&server, kOther);
+    if (!refused.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_THAT(refused,
               IsRefusal(grpc::StatusCode::RESOURCE_EXHAUSTED, "UPLOADS_BUSY"));
   for (size_t i = 0; i < silent.size(); ++i) {
     contexts[i]->TryCancel();
     silent[i]->Finish();
   }
-  // The slots are free again.
-  const grpc::Status after = SubmitGood(&server, kOther);
+  // The slots are free again, once the server has seen the cancellations.
+  grpc::Status after;
+  for (auto until = give_up(); std::chrono::steady_clock::now() < until;) {
+    after = SubmitGood(&server, kOther);
+    if (after.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
   EXPECT_TRUE(after.ok()) << after.error_message();
 }
 

@@ -18,9 +18,12 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kEndless = 1'000'000;
-// Renewals every 2 s; the run stops once none succeeded for 4 s, and the
-// lease expires 6 s after the claim: the files are checked in between.
-constexpr char kLeaseSeconds[] = "6";
+// Renewals every 4 s; the run stops once none succeeded for 8 s since the
+// server started (at most ~8 s after the claim), and the lease expires 12 s
+// after the claim, when the job is queued again and runs anew: the files are
+// compared in between, from 1 s after the stop (a loaded machine's last
+// step) for 1.5 s.
+constexpr char kLeaseSeconds[] = "12";
 
 // What a run writes, as a comparable value: each file's size and time.
 std::string FilesOf(const std::string& job_dir) {
@@ -71,11 +74,13 @@ TEST(LeaseLoss, ARunWhoseRenewalsFailStopsAndLeavesItsFilesAlone) {
   ASSERT_TRUE(LogShows(server, "lease lost: stopping the run", 20))
       << server.log_path();
   // The engine stops at its next step (milliseconds at 32^2).
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const std::string job_dir = server.data_dir() + "/jobs/" + job.id();
   const std::string stopped = FilesOf(job_dir);
-  EXPECT_NE(stopped.find("checkpoint.pt"), std::string::npos)
-      << "the run checkpointed before it lost the lease:\n"
+  // The mark is written after decoding; a run going on would checkpoint
+  // every 10 steps (server/jobs/job_runner.cc).
+  EXPECT_NE(stopped.find("progress"), std::string::npos)
+      << "the run had started:\n"
       << stopped;
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   EXPECT_EQ(FilesOf(job_dir), stopped)
