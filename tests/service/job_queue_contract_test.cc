@@ -3,6 +3,7 @@
 // database standing for two replicas: the SQLite file opened twice, and a
 // throw-away PostgreSQL.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <atomic>
 #include <filesystem>
@@ -11,6 +12,7 @@
 
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
+#include "server/store/pg_connection.h"
 #include "server/store/pg_job_store.h"
 #include "server/store/sqlite_job_store.h"
 #include "tests/service/harness.h"
@@ -208,6 +210,33 @@ TEST_P(JobQueueContract, AStaleAttemptOfTheSameReplicaNameCannotCommit) {
   run.job.set_state(pb::SUCCEEDED);
   ASSERT_TRUE(restarted->Update(run).ok());
   EXPECT_EQ(b_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_P(JobQueueContract, TheSameAttemptOnAnotherReplicaCannotCommit) {
+  // The replica fences on its own: with the attempt count unchanged (the row
+  // rewritten by hand, as no claim does) a commit from a replica that no
+  // longer holds the job fails.
+  Queue("j");
+  auto got = a_->Claim(kLeaseMs);
+  ASSERT_TRUE(got.ok() && got->has_value());
+  JobRecord held = **got;
+  const std::string takeover =
+      "UPDATE jobs SET replica = 'replica-b' WHERE id = 'j'";
+  if (GetParam() == "sqlite") {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((root_ + "/jobs.db").c_str(), &db), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db, takeover.c_str(), nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  } else {
+    auto db = server::PgConnection::Open(url_);
+    ASSERT_TRUE(db.ok()) << db.status().ToString();
+    ASSERT_TRUE((*db)->Exec(takeover).ok());
+  }
+  EXPECT_EQ(a_->Get("j")->job.attempts(), held.job.attempts());
+  held.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(a_->Update(held).code(), StatusCode::kAborted);
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::RUNNING);
 }
 
 TEST_P(JobQueueContract, CrashesAcrossReplicasQuarantineAtTheLimit) {
