@@ -258,6 +258,49 @@ TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
   }
 }
 
+TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
+  // The main fit at 16^2 ends within a second; the refinement to 32^2 runs
+  // until killed. Every run after the first resumes it from its own
+  // checkpoint (the main fit's is complete) and gets further: with
+  // --max-crashes 1, one run counted as a crash would fail the job.
+  WriteSyntheticCapture(root_ + "/capture32", 3, 32);
+  const std::string data = root_ + "/data";
+  pb::JobOptions options = PerPixel(50, 16);
+  options.add_refine_resolutions(32);
+  options.set_refine_iterations(kEndless);
+  std::string id;
+  for (int run = 1; run <= 3; ++run) {
+    ServerProcess server(
+        data, {"--max-crashes", "1", "--checkpoint-seconds", "0.05"});
+    ASSERT_TRUE(server.Start()) << server.log_path();
+    auto stub = server.Stub();
+    if (id.empty()) {
+      pb::Job job;
+      ASSERT_TRUE(
+          SubmitCapture(stub.get(), root_ + "/capture32", options, &job).ok());
+      id = job.id();
+    }
+    pb::Job last;
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    do {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      last = Get(stub.get(), id);
+    } while (last.progress().stage() != "refine" &&
+             last.state() != pb::FAILED &&
+             std::chrono::steady_clock::now() < give_up);
+    ASSERT_EQ(last.progress().stage(), "refine")
+        << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
+        << last.error();
+    EXPECT_EQ(last.crashes(), 0) << "run " << run;
+    // The later runs refine for a quarter of the first one's time: only a
+    // resumed refinement gets past where the first stopped.
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(run == 1 ? 2000 : 500));
+    server.Kill9();
+  }
+}
+
 TEST_F(RunHardening, GracefulHandBacksNeverCount) {
   const std::string data = root_ + "/data";
   const std::vector<std::string> args = {"--max-crashes", "1",
