@@ -259,13 +259,14 @@ TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
 }
 
 TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
-  // The main fit at 16^2 ends within a second; the refinement to 32^2 runs
-  // until killed. Every run after the first resumes it from its own
-  // checkpoint (the main fit's is complete) and gets further: with
-  // --max-crashes 1, one run counted as a crash would fail the job.
+  constexpr int kMainFitSteps = 3000;
+  // The main fit at 16^2 ends within seconds; the refinement to 32^2 runs
+  // until killed. Every run after the first resumes it (the main fit is
+  // complete in its checkpoint) and gets further: with --max-crashes 1, one
+  // run counted as a crash would fail the job.
   WriteSyntheticCapture(root_ + "/capture32", 3, 32);
   const std::string data = root_ + "/data";
-  pb::JobOptions options = PerPixel(50, 16);
+  pb::JobOptions options = PerPixel(kMainFitSteps, 16);
   options.add_refine_resolutions(32);
   options.set_refine_iterations(kEndless);
   std::string id;
@@ -293,10 +294,10 @@ TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
         << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
         << last.error();
     EXPECT_EQ(last.crashes(), 0) << "run " << run;
-    // The later runs refine for a quarter of the first one's time: only a
-    // resumed refinement gets past where the first stopped.
-    std::this_thread::sleep_for(
-        std::chrono::milliseconds(run == 1 ? 2000 : 500));
+    // A few hundred refinement steps, far fewer than the main fit's: a mark
+    // that compared bare step numbers across stages would call every run
+    // after the first a crash.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     server.Kill9();
   }
 }
