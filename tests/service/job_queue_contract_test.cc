@@ -72,6 +72,20 @@ class JobQueueContract : public ::testing::TestWithParam<std::string> {
     r.tenant = tenant;
     ASSERT_TRUE(a_->Insert(&r).ok());
   }
+  // Queues `id`, claims it through a_ with a 1 ms lease and lets b_ send
+  // it back to the queue: *stale is a_'s claim, *requeued b_'s result.
+  void ClaimAndLetTheLeaseExpire(const std::string& id, JobRecord* stale,
+                                 JobRecord* requeued) {
+    Queue(id);
+    auto got = a_->Claim(/*lease_ms=*/1);
+    ASSERT_TRUE(got.ok() && got->has_value());
+    *stale = **got;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    auto back = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
+    ASSERT_TRUE(back.ok());
+    ASSERT_EQ(back->size(), 1u);
+    *requeued = (*back)[0];
+  }
   // Claims through `store` and returns the job's id ("" for none).
   std::string ClaimId(JobStore* store) {
     auto got = store->Claim(kLeaseMs);
@@ -158,16 +172,10 @@ TEST_P(JobQueueContract, ConcurrentClaimsNeverShareAJob) {
 }
 
 TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
-  Queue("j");
-  auto got = a_->Claim(/*lease_ms=*/1);
-  ASSERT_TRUE(got.ok() && got->has_value());
-  JobRecord stale = **got;
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  auto requeued = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
-  ASSERT_TRUE(requeued.ok());
-  ASSERT_EQ(requeued->size(), 1u);
-  EXPECT_EQ((*requeued)[0].job.state(), pb::QUEUED);
-  EXPECT_EQ((*requeued)[0].job.crashes(), 1);
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  EXPECT_EQ(requeued.job.state(), pb::QUEUED);
+  EXPECT_EQ(requeued.job.crashes(), 1);
 
   auto resumed = b_->Claim(kLeaseMs);
   ASSERT_TRUE(resumed.ok() && resumed->has_value());
@@ -188,14 +196,8 @@ TEST_P(JobQueueContract, AStaleAttemptOfTheSameReplicaNameCannotCommit) {
   // A replica restarted under its old name runs the job again as attempt 2
   // while the old process lives on: its late commit of attempt 1 fails
   // although the replica names match. The attempt fences it.
-  Queue("j");
-  auto got = a_->Claim(/*lease_ms=*/1);
-  ASSERT_TRUE(got.ok() && got->has_value());
-  JobRecord stale = **got;
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  auto requeued = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
-  ASSERT_TRUE(requeued.ok());
-  ASSERT_EQ(requeued->size(), 1u);
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
   std::unique_ptr<JobStore> restarted = OpenStore("replica-a");
   ASSERT_TRUE(restarted);
   auto resumed = restarted->Claim(kLeaseMs);
