@@ -16,11 +16,15 @@ set(MG_CLIENT_LIB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/flag_values.cc)
 add_library(mg_client STATIC ${MG_CLIENT_LIB_SOURCES})
 target_link_libraries(mg_client PRIVATE mg_proto nlohmann_json::nlohmann_json)
+# A command-line client: -O1 builds in about half the time of -O3 and runs
+# no hot loops (docs/testing.md, "Build time").
+target_compile_options(mg_client PRIVATE -O1)
 target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)
 
 # mgclient: gRPC stubs + CLI only (no LibTorch, no OpenCV).
 file(GLOB MG_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM MG_CLIENT_SOURCES ${MG_CLIENT_LIB_SOURCES})
 add_executable(mgclient ${MG_CLIENT_SOURCES})
+target_compile_options(mgclient PRIVATE -O1)
 target_link_libraries(mgclient PRIVATE mg_client mg_proto CLI11::CLI11
                       nlohmann_json::nlohmann_json)

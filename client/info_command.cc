@@ -25,6 +25,11 @@ std::string Bytes(int64_t n) {
   return s.str();
 }
 
+// A quota's figure, or "no limit" for 0.
+std::string Limit(int64_t limit, const std::string& shown) {
+  return limit > 0 ? shown : "no limit";
+}
+
 std::string Describe(const pb::ServerInfo& info) {
   std::ostringstream s;
   s << "version: " << info.version() << "\n";
@@ -65,6 +70,21 @@ std::string Describe(const pb::ServerInfo& info) {
   if (l.max_job_memory_bytes() > 0) {
     s << "  job memory: " << Bytes(l.max_job_memory_bytes()) << "\n";
   }
+  const pb::TenantQuota& q = info.quota();
+  s << "quota of tenant " << q.tenant() << ":\n"
+    << "  active jobs: " << q.active_jobs() << " of "
+    << Limit(q.max_active_jobs(), std::to_string(q.max_active_jobs())) << "\n"
+    << "  stored: " << Bytes(q.stored_bytes()) << " of "
+    << Limit(q.max_stored_bytes(), Bytes(q.max_stored_bytes())) << "\n"
+    << "  uploads at once: " << q.max_uploads() << ", staging "
+    << Bytes(q.max_staging_bytes()) << "\n"
+    << "  watchers: " << q.max_watchers() << " (" << q.max_watchers_per_job()
+    << " per job)\n";
+  const pb::QueueLimits& queue = info.queue();
+  s << "queue: " << queue.queued_jobs() << " queued of "
+    << queue.max_queued_jobs() << ", " << queue.workers()
+    << " worker(s); uploads at once " << queue.max_uploads() << ", staging "
+    << Bytes(queue.max_staging_bytes()) << "\n";
   return s.str();
 }
 

@@ -62,6 +62,9 @@ struct ServerConfig {
   std::string store = "sqlite";
   std::string replica;        // empty: host name + process id
   double lease_seconds = 30;  // a replica renews its leases every third
+  // Not ready while a running job is quiet this long (server/app/readiness.h):
+  // well above a full-size step or a refinement step at 2048^2.
+  double readiness_stall_seconds = 600;
   bool shared_store() const { return store != "sqlite"; }
   // Run-side hardening (issue 12): poison-job quarantine and admission by
   // cost (server/jobs/admission.h, progress_mark.h).

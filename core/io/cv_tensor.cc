@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace mg {
 namespace {
@@ -93,7 +94,22 @@ StatusOr<torch::Tensor> MatToTensor(const cv::Mat& mat,
     return InvalidArgumentError(what +
                                 ": only 8-bit and 16-bit images are supported");
   }
-  return MatToChw(mat).to(torch::kFloat32).div(scale);
+  // One float copy, filled plane by plane from the decoded image: a 50 MP
+  // 16-bit photo would otherwise pass through four full-size copies
+  // (server/jobs/admission.cc prices this one).
+  const int channels = mat.channels();
+  torch::Tensor chw =
+      torch::empty({channels, mat.rows, mat.cols}, torch::kFloat32);
+  std::vector<cv::Mat> planes;
+  cv::split(mat, planes);  // B, G, R[, A] at the source depth
+  for (int c = 0; c < channels; ++c) {
+    // OpenCV's BGR(A) order to RGB(A).
+    const int from = (channels >= 3 && c < 3) ? 2 - c : c;
+    cv::Mat plane(mat.rows, mat.cols, CV_32F, chw[c].data_ptr<float>());
+    planes[from].convertTo(plane, CV_32F);
+    planes[from].release();
+  }
+  return chw.div_(scale);
 }
 
 torch::Tensor Quantize8(const torch::Tensor& values) {

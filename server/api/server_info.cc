@@ -60,4 +60,28 @@ pb::ServerInfo MakeServerInfo(const ServerConfig& config,
   return info;
 }
 
+Status AddQuotas(const ServerConfig& config, JobStore* store,
+                 const std::string& tenant, pb::ServerInfo* info) {
+  MG_ASSIGN_OR_RETURN(auto mine, store->CountByState(tenant));
+  MG_ASSIGN_OR_RETURN(int64_t stored, store->StoredBytes(tenant));
+  MG_ASSIGN_OR_RETURN(auto all, store->CountByState(""));
+  pb::TenantQuota* quota = info->mutable_quota();
+  quota->set_tenant(tenant);
+  quota->set_max_active_jobs(config.tenant_max_queued);
+  quota->set_active_jobs(mine[pb::QUEUED] + mine[pb::RUNNING]);
+  quota->set_max_stored_bytes(config.tenant_max_bytes);
+  quota->set_stored_bytes(stored);
+  quota->set_max_uploads(config.tenant_max_uploads);
+  quota->set_max_staging_bytes(config.tenant_max_staging_bytes);
+  quota->set_max_watchers(config.tenant_max_watchers);
+  quota->set_max_watchers_per_job(config.job_max_watchers);
+  pb::QueueLimits* queue = info->mutable_queue();
+  queue->set_max_queued_jobs(config.queue_limit);
+  queue->set_queued_jobs(all[pb::QUEUED]);
+  queue->set_max_uploads(config.max_uploads);
+  queue->set_max_staging_bytes(config.max_staging_bytes);
+  queue->set_workers(config.workers);
+  return OkStatus();
+}
+
 }  // namespace mg::server

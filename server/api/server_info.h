@@ -1,6 +1,6 @@
 // GetServerInfo's answer: what this server runs (version, model files,
-// methods, init modes) and every limit it enforces on a submission, read
-// from the same configuration the checks use.
+// methods, init modes), every limit it enforces on a submission and the
+// caller's quotas, read from the same configuration the checks use.
 #pragma once
 
 #include <string>
@@ -8,6 +8,7 @@
 
 #include "materialgan/v1/materialgan.pb.h"
 #include "server/config.h"
+#include "server/store/job_store.h"
 #include "server/upload/upload_receiver.h"
 
 namespace mg::server {
@@ -24,5 +25,11 @@ pb::ServerInfo MakeServerInfo(const ServerConfig& config,
                               const UploadLimits& upload_limits,
                               const std::vector<pb::ModelFile>& model_files,
                               const std::string& model_fingerprint);
+
+// Fills info->quota for `tenant` and info->queue, with what the store holds
+// now; the limits are the ones Scheduler::CheckCapacity, the upload gate and
+// the watcher gate apply.
+Status AddQuotas(const ServerConfig& config, JobStore* store,
+                 const std::string& tenant, pb::ServerInfo* info);
 
 }  // namespace mg::server

@@ -253,9 +253,23 @@ Status MaterialGanService::Submit(
     return OkStatus();
   };
   if (holder) return answer_holder(*holder);
-  MG_RETURN_IF_ERROR(
-      WithReason(WithClientNames(CheckUploadedFiles(header, staging), staging),
-                 Reason::kInvalidCapture));
+  // The whole estimate, the photos' decode priced from their headers,
+  // before any pixel is decoded; then the decode waits for its share of
+  // what submissions may decode at once.
+  pb::Job uploaded;
+  uploaded.set_num_images(upload.num_images());
+  uploaded.set_raw_photos(header.has_raw_photos());
+  const CaptureShape shape = CaptureShapeOf(uploaded, staging);
+  const pb::JobOptions options = NormalizeJobOptions(header.options());
+  MG_RETURN_IF_ERROR(d_.scheduler->AdmitCost(options, shape));
+  {
+    MG_ASSIGN_OR_RETURN(std::unique_ptr<DecodeGate::Hold> decoding,
+                        decodes_.Acquire(shape.decode_bytes,
+                                         [ctx] { return ctx->IsCancelled(); }));
+    MG_RETURN_IF_ERROR(WithReason(
+        WithClientNames(CheckUploadedFiles(header, staging), staging),
+        Reason::kInvalidCapture));
+  }
 
   JobRecord r;
   r.tenant = tenant;
@@ -265,14 +279,12 @@ Status MaterialGanService::Submit(
   pb::Job& job = r.job;
   job.set_id(id);
   job.set_state(pb::QUEUED);
-  *job.mutable_options() = NormalizeJobOptions(header.options());
+  *job.mutable_options() = options;
   job.set_label(header.label());
   job.set_num_images(upload.num_images());
   job.set_input_bytes(upload.received_bytes());
   job.set_created_unix_ms(NowUnixMs());
   job.set_raw_photos(header.has_raw_photos());
-  MG_RETURN_IF_ERROR(
-      d_.scheduler->AdmitCost(job.options(), CaptureShapeOf(job, staging)));
   r.cache_key = CacheKey(r, upload.ContentHash(), d_.model_fingerprint);
 
   const JobPaths paths = PathsFor(d_.config->data_dir, id);
@@ -543,10 +555,10 @@ grpc::Status MaterialGanService::DeleteTenantData(
 grpc::Status MaterialGanService::GetServerInfo(grpc::ServerContext* ctx,
                                                const pb::GetServerInfoRequest*,
                                                pb::ServerInfo* reply) {
-  return Handle("GetServerInfo", ctx, [&](const std::string&) -> Status {
+  return Handle("GetServerInfo", ctx, [&](const std::string& tenant) -> Status {
     *reply = MakeServerInfo(*d_.config, upload_limits(), d_.model_files,
                             d_.model_fingerprint);
-    return OkStatus();
+    return AddQuotas(*d_.config, d_.store, tenant, reply);
   });
 }
 

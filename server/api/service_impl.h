@@ -13,6 +13,7 @@
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
 #include "server/store/job_store.h"
+#include "server/upload/decode_gate.h"
 #include "server/upload/upload_gate.h"
 #include "server/upload/upload_receiver.h"
 #include "server/util/log_budget.h"
@@ -37,8 +38,10 @@ class MaterialGanService final : public pb::MaterialGan::Service {
   explicit MaterialGanService(const ServiceDeps& deps)
       : d_(deps),
         uploads_(UploadGateLimits(*deps.config)),
-        watchers_({deps.config->tenant_max_watchers,
-                   deps.config->job_max_watchers}) {}
+        watchers_(
+            {deps.config->tenant_max_watchers, deps.config->job_max_watchers}),
+        decodes_(AdmissionLimitsFor(*deps.config).max_job_memory, kDecodeWait) {
+  }
 
   grpc::Status SubmitJob(grpc::ServerContext* ctx,
                          grpc::ServerReader<pb::SubmitJobRequest>* reader,
@@ -100,6 +103,9 @@ class MaterialGanService final : public pb::MaterialGan::Service {
   ServiceDeps d_;
   UploadGate uploads_;
   WatcherGate watchers_;
+  // Uploads waiting for others' decodes give up after this long.
+  static constexpr std::chrono::milliseconds kDecodeWait{60'000};
+  DecodeGate decodes_;
   LogBudget auth_log_{std::chrono::seconds(10)};
 };
 

@@ -7,9 +7,9 @@
 namespace mg::server {
 
 HttpEndpoints::HttpEndpoints(std::function<std::string()> metrics,
-                             const std::atomic<bool>* ready)
+                             std::function<std::string()> unready)
     : metrics_(std::move(metrics)),
-      ready_(ready),
+      unready_(std::move(unready)),
       http_(std::make_unique<httplib::Server>()) {}
 
 HttpEndpoints::~HttpEndpoints() { Stop(); }
@@ -49,12 +49,13 @@ Status HttpEndpoints::Start(const std::string& listen) {
   http_->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
     res.set_content("ok\n", "text/plain");
   });
-  http_->Get("/readyz",
-             [this](const httplib::Request&, httplib::Response& res) {
-               bool ready = ready_->load();
-               res.status = ready ? 200 : 503;
-               res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
-             });
+  http_->Get(
+      "/readyz", [this](const httplib::Request&, httplib::Response& res) {
+        const std::string why = unready_();
+        res.status = why.empty() ? 200 : 503;
+        res.set_content(why.empty() ? "ready\n" : "not ready: " + why + "\n",
+                        "text/plain");
+      });
   // httplib's default is SO_REUSEPORT, which lets a second server share a
   // taken port (and answer for this one); SO_REUSEADDR only allows a restart
   // over connections in TIME_WAIT.

@@ -1,8 +1,8 @@
 // The HTTP side port: GET /metrics (Prometheus text 0.0.4), /healthz (the
-// process is up) and /readyz (200 only while the gRPC service is serving).
+// process is up) and /readyz (200 while ready, else 503 and why:
+// server/app/readiness.h).
 #pragma once
 
-#include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
@@ -18,8 +18,9 @@ namespace mg::server {
 
 class HttpEndpoints {
  public:
+  // `unready`: why the server is not ready, empty when it is.
   HttpEndpoints(std::function<std::string()> metrics,
-                const std::atomic<bool>* ready);
+                std::function<std::string()> unready);
   ~HttpEndpoints();
   // Binds HOST:PORT and serves on a thread.
   Status Start(const std::string& listen);
@@ -27,7 +28,7 @@ class HttpEndpoints {
 
  private:
   std::function<std::string()> metrics_;
-  const std::atomic<bool>* ready_;
+  std::function<std::string()> unready_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
 };

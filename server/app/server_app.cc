@@ -22,6 +22,7 @@
 #include "server/app/connection_limits.h"
 #include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
+#include "server/app/readiness.h"
 #include "server/events/event_archive.h"
 #include "server/events/event_hub.h"
 #include "server/events/event_log.h"
@@ -54,6 +55,8 @@ int MaxReceiveMessageBytes(const ServerConfig& c) {
       std::max<int64_t>(kMaxMessageBytes, 2 * header), INT32_MAX));
 }
 constexpr char kServiceName[] = "materialgan.v1.MaterialGan";
+// How often readiness probes the store and the workers.
+constexpr double kReadinessPeriodSeconds = 1;
 // Pings on idle connections keep a quiet WatchJob stream alive through load
 // balancers and NATs that drop connections idle for minutes; clients may
 // ping as often as every kMinClientPingMs (mgclient: client/connection.cc).
@@ -316,13 +319,29 @@ int RunServer(const ServerConfig& config) {
   }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
   health->SetServingStatus(kServiceName, true);
-  health->SetServingStatus(true);
+  health->SetServingStatus(true);  // service "": liveness, up while serving
 
-  std::atomic<bool> ready{false};
+  // The API service's health status and /readyz follow readiness.
+  std::atomic<bool> serving{false};
+  Readiness readiness(
+      {[&store] { return store->Ping(); },
+       [&scheduler] { return scheduler.SecondsSinceProgress(); }},
+      config.readiness_stall_seconds, kReadinessPeriodSeconds,
+      [health](const std::string& reason) {
+        if (reason.empty()) {
+          spdlog::info("ready again");
+        } else {
+          spdlog::warn("not ready: {}", reason);
+        }
+        health->SetServingStatus(kServiceName, reason.empty());
+      });
   std::unique_ptr<HttpEndpoints> http;
   if (config.metrics_listen != "off") {
     http = std::make_unique<HttpEndpoints>(
-        [&metrics] { return metrics.Exposition(); }, &ready);
+        [&metrics] { return metrics.Exposition(); },
+        [&serving, &readiness]() -> std::string {
+          return serving ? readiness.reason() : "not serving yet, or stopping";
+        });
     if (Status s = http->Start(config.metrics_listen); !s.ok()) {
       spdlog::critical("{}", s.message());
       return 1;
@@ -330,7 +349,7 @@ int RunServer(const ServerConfig& config) {
   }
   scheduler.Start();
   RetentionSweeper retention(config.retention_hours, store.get(), &scheduler);
-  ready = true;
+  serving = true;
   spdlog::info(
       "mgserver {} listening on {} (port {}), metrics on {}, data {}, {} "
       "worker(s) x {} thread(s) on {} ({} device(s))",
@@ -346,7 +365,8 @@ int RunServer(const ServerConfig& config) {
   sigwait(&set, &sig);
   spdlog::info("signal {}: shutting down", sig);
 
-  ready = false;
+  serving = false;
+  readiness.Stop();
   health->SetServingStatus(kServiceName, false);
   health->SetServingStatus(false);
   scheduler.Shutdown();

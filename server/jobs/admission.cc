@@ -77,13 +77,24 @@ double EffectiveTimeBudget(const pb::JobOptions& options,
   return asked;
 }
 
+int64_t PhotoDecodeBytes(const ImageDims& dims) {
+  constexpr int64_t kChannels = 3, kFloatBytes = 4;
+  return dims.width * dims.height *
+         (2 * kChannels * dims.bytes_per_sample + kChannels * kFloatBytes);
+}
+
+int64_t DecodeBytes(const std::vector<ImageDims>& photos, bool raw_photos) {
+  int64_t largest = 0, greys = 0;
+  for (const ImageDims& d : photos) {
+    largest = std::max(largest, PhotoDecodeBytes(d));
+    greys += d.width * d.height;
+  }
+  return largest + (raw_photos ? greys : 0);
+}
+
 CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir) {
   CaptureShape shape;
   shape.views = job.num_images();
-  if (job.raw_photos()) {
-    shape.photo_side = kMaxRegisteredSide;
-    return shape;
-  }
   std::vector<std::string> photos;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(input_dir, ec)) {
@@ -92,10 +103,22 @@ CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir) {
     }
   }
   std::sort(photos.begin(), photos.end());
-  if (!photos.empty()) {
-    if (auto dims = ReadImageDims(photos.front()); dims.ok()) {
-      shape.photo_side = std::max(dims->width, dims->height);
+  std::vector<ImageDims> dims;
+  int64_t largest = -1;
+  for (const std::string& photo : photos) {
+    auto d = ReadImageDims(photo);
+    if (!d.ok()) continue;  // the upload's own checks name it
+    dims.push_back(*d);
+    if (PhotoDecodeBytes(*d) > largest) {
+      largest = PhotoDecodeBytes(*d);
+      shape.largest_photo = fs::path(photo).filename().string();
     }
+  }
+  shape.decode_bytes = DecodeBytes(dims, job.raw_photos());
+  if (job.raw_photos()) {
+    shape.photo_side = kMaxRegisteredSide;
+  } else if (!dims.empty()) {
+    shape.photo_side = std::max(dims.front().width, dims.front().height);
   }
   return shape;
 }
@@ -152,6 +175,19 @@ Status Admit(const pb::JobOptions& options, const CaptureShape& shape,
                     {"limit_value", std::to_string(limits.limit_time_budget_s)},
                     {"value", std::to_string(options.time_budget_s())},
                     {"field", "options.time_budget_s"}});
+  }
+  // Decoding comes first and ends before the fit: priced on its own.
+  if (limits.max_job_memory > 0 && shape.decode_bytes > limits.max_job_memory) {
+    return Refusal(
+        Reason::kJobMemory,
+        "decoding photo " + shape.largest_photo + " would need about " +
+            FormatBytes(shape.decode_bytes) +
+            " (its width x height x depth, from its header), over this "
+            "server's limit of " +
+            FormatBytes(limits.max_job_memory) +
+            " per job (--max-job-memory); send smaller photos",
+        LimitMetadata("--max-job-memory", limits.max_job_memory,
+                      shape.decode_bytes));
   }
   const CostEstimate cost = EstimateJobCost(options, shape, model);
   const bool on_device = limits.max_job_device_memory > 0;

@@ -6,12 +6,14 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/engine/cost_model.h"
 #include "core/engine/model.h"
 #include "core/engine/status.h"
 #include "materialgan/v1/materialgan.pb.h"
 #include "server/config.h"
+#include "server/upload/image_header.h"
 #include "server/util/job_memory.h"
 
 namespace mg::server {
@@ -40,11 +42,24 @@ AdmissionLimits AdmissionLimitsFor(const ServerConfig& config);
 struct CaptureShape {
   int64_t views = 0;
   int64_t photo_side = 0;
+  // The peak while its photos are decoded (DecodeBytes), priced from their
+  // headers before any pixel is decoded; 0: not known.
+  int64_t decode_bytes = 0;
+  std::string largest_photo = "";  // the file that sets it
 };
 inline constexpr int64_t kMaxRegisteredSide = 2048;  // register.h
 
-// The shape of a committed job's upload in `input_dir`, from the record and
-// the first photo's header.
+// One photo while it decodes: the 8- or 16-bit BGR image twice (the EXIF
+// orientation may rotate a copy; core/io/cv_tensor.cc splits it into
+// planes) and its one float copy (core/io/cv_tensor.cc).
+int64_t PhotoDecodeBytes(const ImageDims& dims);
+// A capture's decode peak: photos decode one at a time; registration
+// (raw photos) also keeps every photo's 8-bit grey copy while it finds the
+// frame (core/io/registration/register.cc).
+int64_t DecodeBytes(const std::vector<ImageDims>& photos, bool raw_photos);
+
+// The shape of an upload in `input_dir` (staged or committed), from the
+// record and the photos' headers.
 CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir);
 
 // The estimate for `options` on `shape` (model: the server's, may be null).

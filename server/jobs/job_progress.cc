@@ -21,8 +21,21 @@ pb::JobProgress LiveProgress::progress() const {
 }
 
 void LiveProgress::set_progress(pb::JobProgress p) {
-  std::lock_guard<std::mutex> lock(mu_);
-  progress_ = std::move(p);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_ = std::move(p);
+  }
+  updated_ns_.store(SteadyNowNs());
+}
+
+double LiveProgress::seconds_quiet() const {
+  return (SteadyNowNs() - updated_ns_.load()) * 1e-9;
+}
+
+int64_t LiveProgress::SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,

@@ -24,9 +24,15 @@ class LiveProgress {
   void set_eta_seconds(double s) { eta_seconds_.store(s); }
   pb::JobProgress progress() const;
   void set_progress(pb::JobProgress p);
+  // Seconds since the latest set_progress, or since this object was made
+  // (the claim) before the first.
+  double seconds_quiet() const;
 
  private:
+  static int64_t SteadyNowNs();
+
   std::atomic<double> eta_seconds_{-1};  // latest whole-job estimate
+  std::atomic<int64_t> updated_ns_{SteadyNowNs()};
   mutable std::mutex mu_;
   pb::JobProgress progress_;  // guarded by mu_
 };

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <new>
 #include <stdexcept>
+#include <thread>
 
 #include "core/engine/catch_all.h"
 #include "core/engine/optim/fit_checkpoint.h"
@@ -41,10 +42,17 @@ constexpr int kEngineCheckpointSteps = 10;
 // bad_alloc or cuda_oom makes every job throw after decoding, into the same
 // wall a c10::Error (a GPU's c10::OutOfMemoryError among them),
 // cv::Exception or std::bad_alloc from the pipeline meets;
-// sigkill kills the process there, as the kernel's OOM killer would.
-void InjectFaultForTests() {
+// sigkill kills the process there, as the kernel's OOM killer would;
+// stall waits there without progress until cancelled, as a wedged worker
+// would (tests/service/readiness_test.cc).
+void InjectFaultForTests(const CancelToken& cancel) {
   const char* fault = std::getenv("MG_FAULT_INJECTION");
   if (fault == nullptr) return;
+  if (std::string(fault) == "stall") {
+    while (!cancel.cancelled()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
   if (std::string(fault) == "sigkill") std::raise(SIGKILL);
   if (std::string(fault) == "bad_alloc") throw std::bad_alloc();
   if (std::string(fault) == "cuda_oom") {
@@ -164,7 +172,7 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   if (Status s = checkpoint.Commit(); !s.ok()) {
     spdlog::warn("job {}: {}", record.job.id(), s.ToString());
   }
-  InjectFaultForTests();
+  InjectFaultForTests(*cancel);
   MG_RETURN_IF_ERROR(ValidateJobForCapture(options, capture.num_views()));
   if (cancel->cancelled()) return CancelledError("cancelled before optimising");
 

@@ -301,6 +301,15 @@ void Scheduler::Decorate(pb::Job* job) {
       eta_->EstimateJobSeconds(job->options(), InputShape(*job)));
 }
 
+double Scheduler::SecondsSinceProgress() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  double quiet = 0;
+  for (const auto& [id, run] : running_) {
+    quiet = std::max(quiet, run->live.seconds_quiet());
+  }
+  return quiet;
+}
+
 double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
   // The workers as they free up: first after the rest of the runs in
   // progress, then each job ahead takes the worker free first, and this

@@ -64,6 +64,9 @@ class Scheduler {
                    const CaptureShape& shape) const;
   // Fills the live fields of a stored job (queue position, ETA).
   void Decorate(pb::Job* job);
+  // The longest any running job has gone without a progress event, in
+  // seconds; 0 when none runs (readiness, server/app/readiness.h).
+  double SecondsSinceProgress() const;
   bool accepting() const;
 
  private:

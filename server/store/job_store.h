@@ -78,6 +78,9 @@ class JobStore {
   // holds; ABORTED otherwise.
   virtual Status Update(const JobRecord& record) = 0;
   virtual StatusOr<JobRecord> Get(const std::string& id) = 0;
+  // A trivial query: UNAVAILABLE while the database cannot be reached
+  // (readiness, server/app/readiness.h).
+  virtual Status Ping() = 0;
   virtual StatusOr<std::vector<JobRecord>> List(const JobQuery& query) = 0;
   virtual Status Delete(const std::string& id) = 0;
   virtual StatusOr<std::map<pb::JobState, int64_t>> CountByState(

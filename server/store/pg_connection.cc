@@ -68,7 +68,29 @@ std::string PgRows::Bytes(int row, int col) const {
 
 StatusOr<std::unique_ptr<PgConnection>> PgConnection::Open(
     const std::string& url) {
-  pg_conn* conn = PQconnectdb(url.c_str());
+  // Bounds on a database that goes silent, so a call fails instead of
+  // hanging (readiness and the lease keeper then see it): connecting, idle
+  // TCP probes, unacknowledged writes and one statement. Keywords before
+  // `dbname` are defaults: what the URL itself sets wins.
+  const char* keys[] = {"connect_timeout",
+                        "keepalives",
+                        "keepalives_idle",
+                        "keepalives_interval",
+                        "keepalives_count",
+                        "tcp_user_timeout",
+                        "options",
+                        "dbname",
+                        nullptr};
+  const char* values[] = {"10",
+                          "1",
+                          "30",
+                          "10",
+                          "3",
+                          "30000",
+                          "-c statement_timeout=30000",
+                          url.c_str(),
+                          nullptr};
+  pg_conn* conn = PQconnectdbParams(keys, values, /*expand_dbname=*/1);
   if (PQstatus(conn) != CONNECTION_OK) {
     std::string msg = ConnectionError(conn);
     PQfinish(conn);

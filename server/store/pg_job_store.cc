@@ -1,7 +1,7 @@
 #include "server/store/pg_job_store.h"
 
+#include <poll.h>
 #include <spdlog/spdlog.h>
-#include <sys/select.h>
 
 #include "server/store/job_sql.h"
 #include "server/store/quotas.h"
@@ -386,6 +386,11 @@ StatusOr<std::map<pb::JobState, int64_t>> PgJobStore::CountByState(
   return out;
 }
 
+Status PgJobStore::Ping() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return db_->Exec("SELECT 1").status();
+}
+
 StatusOr<int64_t> PgJobStore::StoredBytes(const std::string& tenant) {
   std::lock_guard<std::mutex> lock(mu_);
   MG_ASSIGN_OR_RETURN(PgRows rows,
@@ -466,10 +471,11 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
   r.job.set_updated_unix_ms(r.job.started_unix_ms());
   MG_ASSIGN_OR_RETURN(
       PgRows claimed,
+      // A cancel asked of an earlier attempt stays pending: this run's
+      // first renewal stops it.
       db_->Exec(std::string("UPDATE jobs SET state = $2, replica = $3, "
-                            "attempts = $4, job = $5, cancel_requested = "
-                            "FALSE, version = version + 1, updated_ms = $7, "
-                            "lease_expires_ms = ") +
+                            "attempts = $4, job = $5, version = version + 1, "
+                            "updated_ms = $7, lease_expires_ms = ") +
                     kNowMs + " + $6 WHERE id = $1 RETURNING version",
                 {{r.job.id()},
                  State(pb::RUNNING),
@@ -658,13 +664,14 @@ void PgJobStore::ListenLoop() {
       }
       continue;
     }
-    int fd = listener_->socket();
-    fd_set read;
-    FD_ZERO(&read);
-    FD_SET(fd, &read);
-    timeval tv{0, static_cast<suseconds_t>(
-                      std::chrono::microseconds(kListenPoll).count())};
-    if (select(fd + 1, &read, nullptr, nullptr, &tv) <= 0) continue;
+    // poll, not select: a descriptor past FD_SETSIZE (a busy server's
+    // 1024th) would overflow an fd_set.
+    pollfd wait{listener_->socket(), POLLIN, 0};
+    if (wait.fd < 0) {
+      connected = false;  // the connection is gone: reconnect above
+      continue;
+    }
+    if (poll(&wait, 1, static_cast<int>(kListenPoll.count())) <= 0) continue;
     StatusOr<int> n = listener_->ConsumeNotifications();
     if (!n.ok()) {
       spdlog::warn("{}; reconnecting", n.status().message());

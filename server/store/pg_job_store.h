@@ -30,6 +30,7 @@ class PgJobStore : public JobStore {
       JobRecord* record, const StoreQuotas& limits) override;
   Status Update(const JobRecord& record) override;
   StatusOr<JobRecord> Get(const std::string& id) override;
+  Status Ping() override;
   StatusOr<std::vector<JobRecord>> List(const JobQuery& query) override;
   Status Delete(const std::string& id) override;
   StatusOr<std::map<pb::JobState, int64_t>> CountByState(

@@ -521,6 +521,8 @@ StatusOr<std::map<pb::JobState, int64_t>> SqliteJobStore::CountByState(
   return out;
 }
 
+Status SqliteJobStore::Ping() { return QueryInt("SELECT 1", {}).status(); }
+
 StatusOr<int64_t> SqliteJobStore::StoredBytes(const std::string& tenant) {
   return QueryInt(
       "SELECT COALESCE(SUM(stored_bytes), 0) FROM jobs WHERE tenant = ?1",

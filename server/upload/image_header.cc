@@ -39,7 +39,8 @@ StatusOr<ImageDims> JpegDims(std::ifstream& in, const std::string& path) {
                marker != 0xC8 && marker != 0xCC;
     if (sof) {
       if (!in.read(reinterpret_cast<char*>(buf), 5)) break;
-      ImageDims d{Be16(buf + 3), Be16(buf + 1)};
+      // Precision, height, width.
+      ImageDims d{Be16(buf + 3), Be16(buf + 1), buf[0] > 8 ? 2 : 1};
       if (d.width == 0 || d.height == 0) {
         return Bad(path, "JPEG frame has zero size");
       }
@@ -65,7 +66,10 @@ StatusOr<ImageDims> ReadImageDims(const std::string& path) {
         std::string(reinterpret_cast<char*>(head + 12), 4) != "IHDR") {
       return Bad(path, "truncated PNG (no IHDR header)");
     }
-    ImageDims d{Be32(head + 16), Be32(head + 20)};
+    // IHDR: width, height, then the bit depth.
+    unsigned char depth = 0;
+    in.read(reinterpret_cast<char*>(&depth), 1);
+    ImageDims d{Be32(head + 16), Be32(head + 20), depth == 16 ? 2 : 1};
     if (d.width == 0 || d.height == 0) return Bad(path, "PNG has zero size");
     return d;
   }

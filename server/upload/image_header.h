@@ -11,6 +11,7 @@ namespace mg::server {
 
 struct ImageDims {
   int64_t width = 0, height = 0;
+  int bytes_per_sample = 1;  // 2 for 16-bit PNG and 12-bit JPEG
 };
 
 // INVALID_ARGUMENT naming the file when it is neither PNG nor JPEG or its

@@ -68,6 +68,8 @@ const std::vector<ReasonInfo> kReasons = {
      kRetryWatcherSlot},
     {Reason::kTenantWatchersBusy, "TENANT_WATCHERS_BUSY", C::kResourceExhausted,
      kRetryWatcherSlot},
+    {Reason::kDecodesBusy, "DECODES_BUSY", C::kResourceExhausted,
+     kRetryUploadSlot},
 };
 
 // Separates the detail's parts; stripped from values so they cannot split.

@@ -59,6 +59,7 @@ enum class Reason {
   kTenantStagingFull,
   kWatchersBusy,
   kTenantWatchersBusy,
+  kDecodesBusy,
 };
 
 struct ReasonInfo {

@@ -83,13 +83,6 @@ pid_t Spawn(const std::vector<std::string>& argv, const std::string& out,
   return pid;
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Reconnect quickly: the server comes up while the test already polls it.
 // gRPC's minimum reconnect backoff is also the least time one connection
 // attempt gets: at 50 ms a loaded machine's handshake timed out
@@ -134,6 +127,13 @@ bool OnTestPostgres() {
 }
 
 }  // namespace
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 ServerProcess::ServerProcess(std::string data_dir,
                              std::vector<std::string> args,

@@ -42,6 +42,7 @@ class ServerProcess {
   int metrics_port() const { return metrics_port_; }
   const std::string& data_dir() const { return data_dir_; }
   const std::string& log_path() const { return log_; }
+  pid_t pid() const { return pid_; }
   std::unique_ptr<pb::MaterialGan::Stub> Stub() const;
 
  private:
@@ -88,6 +89,8 @@ bool MakeTinyModel(const std::string& dir, int seed,
 grpc::Status SubmitFiles(pb::MaterialGan::Stub* stub, pb::SubmitHeader header,
                          const std::map<std::string, std::string>& files,
                          pb::Job* job, const std::string& token = "");
+// A file's bytes; "" when it cannot be read.
+std::string Slurp(const std::string& path);
 // Reads every file of a capture folder into name -> bytes.
 std::map<std::string, std::string> ReadFolder(const std::string& dir);
 // Uploads the capture folder `dir` with `options` (SubmitFiles).

@@ -629,11 +629,6 @@ TEST(DataDirectory, SecondServerExitsAndChangesNothing) {
   RemoveTree(root);
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
-
 TEST(Tokens, ClearTextWarningOffLoopbackOnly) {
   const std::string root = MakeTempDir("mg-cleartext-");
   std::ofstream(root + "/tokens") << "t1 alice\n";

@@ -192,6 +192,25 @@ TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
 }
 
+TEST_P(JobQueueContract, AClaimKeepsACancelThatIsPending) {
+  // Cancelled while running on a replica that then died: the next attempt
+  // learns of the cancel at its first renewal instead of running on.
+  Queue("j");
+  auto got = a_->Claim(/*lease_ms=*/1);
+  ASSERT_TRUE(got.ok() && got->has_value());
+  ASSERT_TRUE(b_->RequestCancel("j").ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto back = b_->RequeueExpired(Verdict(/*max_crashes=*/3));
+  ASSERT_TRUE(back.ok());
+  ASSERT_EQ(back->size(), 1u);
+  ASSERT_EQ(ClaimId(b_.get()), "j");
+  auto renewed = b_->Renew({"j"}, kLeaseMs);
+  ASSERT_TRUE(renewed.ok());
+  ASSERT_EQ(renewed->size(), 1u);
+  EXPECT_TRUE((*renewed)[0].held);
+  EXPECT_TRUE((*renewed)[0].cancel_requested);
+}
+
 TEST_P(JobQueueContract, AStaleAttemptOfTheSameReplicaNameCannotCommit) {
   // A replica restarted under its old name runs the job again as attempt 2
   // while the old process lives on: its late commit of attempt 1 fails

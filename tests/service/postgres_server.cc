@@ -140,6 +140,8 @@ std::string PostgresServer::NewDatabase() {
 }
 
 bool PostgresServer::Restart() { return Ctl("restart -m fast"); }
+bool PostgresServer::Stop() { return Ctl("stop -m fast"); }
+bool PostgresServer::StartAgain() { return Ctl("start"); }
 
 bool PostgresSkipAllowed() {
   const char* allow = std::getenv("MG_ALLOW_NO_POSTGRES");

@@ -19,6 +19,9 @@ class PostgresServer {
   std::string NewDatabase();
   // Fast shutdown (clients are disconnected) and start on the same port.
   bool Restart();
+  // The same in two steps, for a test that runs while it is down.
+  bool Stop();
+  bool StartAgain();
 
  private:
   PostgresServer(std::string dir, int port) : dir_(dir), port_(port) {}

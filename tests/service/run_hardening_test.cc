@@ -11,6 +11,8 @@
 #include <random>
 #include <thread>
 
+#include "server/jobs/progress_mark.h"
+#include "server/util/job_paths.h"
 #include "tests/service/harness.h"
 #include "tests/service/reason_matcher.h"
 
@@ -56,6 +58,22 @@ class RunHardening : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ADD_FAILURE() << "job " << id << " neither ran nor finished";
+    return true;
+  }
+  // Waits until the running attempt's progress mark on disk is past every
+  // earlier run's (server/jobs/progress_mark.h), so that a kill lands after
+  // progress however slow the machine is. The cap is only reached when the
+  // run never advances (a run here advances within a second on an idle
+  // machine); the caller kills regardless and the restart's verdict decides.
+  static bool WaitUntilTheRunAdvanced(const std::string& data,
+                                      const std::string& id) {
+    const std::string path = server::PathsFor(data, id).progress;
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!server::Advanced(server::ReadProgressMark(path))) {
+      if (std::chrono::steady_clock::now() > give_up) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     return true;
   }
   // The server answers: a list call succeeds.
@@ -234,8 +252,8 @@ TEST_F(RunHardening, CrashLoopIsQuarantinedAtStartUp) {
 
 TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
   const std::string data = root_ + "/data";
-  // Marks at most hourly while optimising, yet every run killed once it is
-  // RUNNING a while has stepped past its predecessors: none counts.
+  // Marks at most hourly while optimising, so only the first step past the
+  // earlier runs is on disk when each run is killed: none counts.
   const std::vector<std::string> args = {"--max-crashes", "1",
                                          "--checkpoint-seconds", "3600"};
   std::string id;
@@ -253,21 +271,21 @@ TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
         << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
         << last.error();
     EXPECT_EQ(last.crashes(), 0) << "run " << run;
-    std::this_thread::sleep_for(std::chrono::seconds(1));
+    WaitUntilTheRunAdvanced(data, id);
     server.Kill9();
   }
 }
 
 TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
   constexpr int kMainFitSteps = 3000;
-  // The main fit at 16^2 ends within seconds; the refinement to 32^2 runs
-  // until killed. Every run after the first resumes it (the main fit is
-  // complete in its checkpoint) and gets further: with --max-crashes 1, one
-  // run counted as a crash would fail the job.
-  WriteSyntheticCapture(root_ + "/capture32", 3, 32);
+  // The main fit at 16^2 ends within seconds; the refinement to 256^2 runs
+  // until killed, at a few hundred steps a second. Every run after the first
+  // resumes it (the main fit is complete in its checkpoint) and gets further:
+  // with --max-crashes 1, one run counted as a crash would fail the job.
+  WriteSyntheticCapture(root_ + "/capture256", 3, 256);
   const std::string data = root_ + "/data";
   pb::JobOptions options = PerPixel(kMainFitSteps, 16);
-  options.add_refine_resolutions(32);
+  options.add_refine_resolutions(256);
   options.set_refine_iterations(kEndless);
   std::string id;
   for (int run = 1; run <= 3; ++run) {
@@ -278,7 +296,7 @@ TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
     if (id.empty()) {
       pb::Job job;
       ASSERT_TRUE(
-          SubmitCapture(stub.get(), root_ + "/capture32", options, &job).ok());
+          SubmitCapture(stub.get(), root_ + "/capture256", options, &job).ok());
       id = job.id();
     }
     pb::Job last;
@@ -294,10 +312,14 @@ TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
         << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
         << last.error();
     EXPECT_EQ(last.crashes(), 0) << "run " << run;
-    // A few hundred refinement steps, far fewer than the main fit's: a mark
-    // that compared bare step numbers across stages would call every run
-    // after the first a crash.
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    // Each run advances within a few refinement steps of its resume. A mark
+    // that compared bare step numbers across stages would advance only past
+    // the main fit's 3000 steps: many seconds of refinement at 256^2.
+    WaitUntilTheRunAdvanced(data, id);
+    const int step = Get(stub.get(), id).progress().iteration();
+    std::printf("run %d advanced by refinement step %d\n", run, step);
+    EXPECT_LT(step, kMainFitSteps)
+        << "run " << run << " advanced only past the main fit's step count";
     server.Kill9();
   }
 }
@@ -344,7 +366,7 @@ TEST_F(RunHardening, ProgressBetweenKillsIsNeverQuarantined) {
     }
     pb::Job last;
     if (run <= kKills && !Finished(stub.get(), id)) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(600));
+      WaitUntilTheRunAdvanced(data, id);
       server.Kill9();
       continue;
     }
@@ -359,7 +381,10 @@ TEST_F(RunHardening, ProgressBetweenKillsIsNeverQuarantined) {
 
 TEST_F(RunHardening, RandomKillsLoseNoAcceptedJob) {
   const std::string data = root_ + "/data";
-  const std::vector<std::string> args = {"--checkpoint-seconds", "0.1"};
+  // Kills at random moments, some before a run makes progress: no
+  // quarantine here (its own tests are above), only accepted jobs counted.
+  const std::vector<std::string> args = {"--checkpoint-seconds", "0.1",
+                                         "--max-crashes", "1000"};
   std::mt19937 rng(12);
   std::uniform_int_distribution<int> pause_ms(700, 2000);
   std::vector<std::string> ids;

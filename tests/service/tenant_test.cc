@@ -120,5 +120,71 @@ TEST(Tenants, IsolationAndAuthentication) {
   RemoveTree(root);
 }
 
+pb::ServerInfo InfoFor(pb::MaterialGan::Stub* stub, const std::string& token) {
+  auto ctx = Context(token);
+  pb::ServerInfo info;
+  grpc::Status s = stub->GetServerInfo(ctx.get(), {}, &info);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return info;
+}
+
+TEST(Tenants, ServerInfoShowsTheCallersQuotaAndWhatItHolds) {
+  const std::string root = MakeTempDir("mg-tenant-");
+  WriteSyntheticCapture(root + "/capture", 3, 32);
+  std::ofstream(root + "/tokens") << "alice-token alice\nbob-token bob\n";
+  ServerProcess server(
+      root + "/data",
+      {"--tokens", root + "/tokens", "--tenant-max-queued", "5",
+       "--tenant-max-bytes", "100000000", "--tenant-max-uploads", "3",
+       "--tenant-max-watchers", "7", "--job-max-watchers", "4", "--queue-limit",
+       "9", "--max-uploads", "11", "--workers", "1"});
+  ASSERT_TRUE(server.Start()) << server.log_path();
+  auto stub = server.Stub();
+  pb::SubmitHeader header;
+  *header.mutable_options() = PerPixel(1'000'000, 32);  // runs until cancelled
+  pb::Job running;
+  ASSERT_TRUE(SubmitFiles(stub.get(), header, ReadFolder(root + "/capture"),
+                          &running, "alice-token")
+                  .ok());
+  ASSERT_TRUE(WaitForState(stub.get(), running.id(), pb::RUNNING, 60, nullptr,
+                           "alice-token"));
+
+  const pb::ServerInfo alice = InfoFor(stub.get(), "alice-token");
+  EXPECT_EQ(alice.quota().tenant(), "alice");
+  EXPECT_EQ(alice.quota().max_active_jobs(), 5);
+  EXPECT_EQ(alice.quota().active_jobs(), 1);
+  EXPECT_EQ(alice.quota().max_stored_bytes(), 100000000);
+  EXPECT_GT(alice.quota().stored_bytes(), 0);  // the upload is kept
+  EXPECT_EQ(alice.quota().max_uploads(), 3);
+  EXPECT_EQ(alice.quota().max_watchers(), 7);
+  EXPECT_EQ(alice.quota().max_watchers_per_job(), 4);
+  EXPECT_EQ(alice.queue().max_queued_jobs(), 9);
+  EXPECT_EQ(alice.queue().max_uploads(), 11);
+  EXPECT_EQ(alice.queue().workers(), 1);
+  const pb::ServerInfo bob = InfoFor(stub.get(), "bob-token");
+  EXPECT_EQ(bob.quota().tenant(), "bob");
+  EXPECT_EQ(bob.quota().active_jobs(), 0);  // Alice's job is not Bob's
+  EXPECT_EQ(bob.quota().stored_bytes(), 0);
+  EXPECT_EQ(bob.quota().max_active_jobs(), 5);
+
+  ClientResult shown = RunClient(
+      {"--server", server.address(), "--token", "alice-token", "info"});
+  EXPECT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_NE(shown.out.find("quota of tenant alice:"), std::string::npos)
+      << shown.out;
+  EXPECT_NE(shown.out.find("active jobs: 1 of 5"), std::string::npos)
+      << shown.out;
+
+  auto ctx = Context("alice-token");
+  pb::CancelJobRequest cancel;
+  cancel.set_id(running.id());
+  pb::Job cancelled;
+  ASSERT_TRUE(stub->CancelJob(ctx.get(), cancel, &cancelled).ok());
+  ASSERT_TRUE(WaitForState(stub.get(), running.id(), pb::CANCELLED, 60, nullptr,
+                           "alice-token"));
+  EXPECT_EQ(InfoFor(stub.get(), "alice-token").quota().active_jobs(), 0);
+  RemoveTree(root);
+}
+
 }  // namespace
 }  // namespace mg::testing
