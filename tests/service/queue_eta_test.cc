@@ -22,6 +22,10 @@ pb::Job Get(pb::MaterialGan::Stub* stub, const std::string& id) {
 TEST(QueueEta, QueuedJobsCountTheRunningJobAndThoseAheadInOrder) {
   const std::string root = MakeTempDir("mg-queue-eta-");
   WriteSyntheticCapture(root + "/capture", 3, 32);
+  // The running job waits after decoding, without steps: its estimate stays
+  // the plan's, so ETAs read one call apart compare exactly (a stepping
+  // job's learned estimate moves between calls).
+  ScopedFault stall("stall");
   ServerProcess server(root + "/data", {"--workers", "1"});
   ASSERT_TRUE(server.Start()) << server.log_path();
   auto stub = server.Stub();
