@@ -51,6 +51,25 @@ TEST(DecodeCost, PricesDepthSizeAndRegistrationsGreyCopies) {
   EXPECT_TRUE(server::Admit(PerPixel(5, 256), shape, nullptr, limits).ok());
 }
 
+TEST(DecodeCost, HeadersTellTheSampleDepth) {
+  const std::string dir = MakeTempDir("mg-depth-");
+  cv::Mat deep(3, 5, CV_16UC3, cv::Scalar(1, 2, 3));
+  cv::Mat shallow(3, 5, CV_8UC3, cv::Scalar(1, 2, 3));
+  ASSERT_TRUE(cv::imwrite(dir + "/deep.png", deep));
+  ASSERT_TRUE(cv::imwrite(dir + "/shallow.png", shallow));
+  ASSERT_TRUE(cv::imwrite(dir + "/shallow.jpg", shallow));
+  for (const auto& [name, depth] : {std::pair<const char*, int>{"deep.png", 2},
+                                    {"shallow.png", 1},
+                                    {"shallow.jpg", 1}}) {
+    auto dims = server::ReadImageDims(dir + "/" + name);
+    ASSERT_TRUE(dims.ok()) << name << ": " << dims.status().message();
+    EXPECT_EQ(dims->width, 5) << name;
+    EXPECT_EQ(dims->height, 3) << name;
+    EXPECT_EQ(dims->bytes_per_sample, depth) << name;
+  }
+  RemoveTree(dir);
+}
+
 TEST(DecodeGateShares, DecodesWaitForRoomAndGiveUpOrLeave) {
   DecodeGate gate(100, std::chrono::milliseconds(300));
   auto never = [] { return false; };
