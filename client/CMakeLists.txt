@@ -16,8 +16,8 @@ set(MG_CLIENT_LIB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/upload.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/flag_values.cc)
 add_library(mg_client STATIC ${MG_CLIENT_LIB_SOURCES})
 target_link_libraries(mg_client PRIVATE mg_proto nlohmann_json::nlohmann_json)
-# A command-line client: -O1 builds in about half the time of -O3 and runs
-# no hot loops (docs/testing.md, "Build time").
+# A command-line client: -O1 builds a little faster than -O3 (0.78x) and it
+# runs no hot loops (docs/testing.md, "Build time").
 target_compile_options(mg_client PRIVATE -O1)
 target_include_directories(mg_client PUBLIC ${CMAKE_BINARY_DIR}/proto)
 

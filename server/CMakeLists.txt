@@ -17,9 +17,9 @@ target_link_libraries(mg_service PUBLIC mg_io prometheus-cpp::core
                       SQLite::SQLite3 PkgConfig::LIBPQ OpenSSL::Crypto PkgConfig::HTTPLIB
                       CLI11::CLI11 spdlog::spdlog)
 target_include_directories(mg_service PUBLIC ${CMAKE_BINARY_DIR}/proto)
-# Service glue (requests, store, scheduling) at -O1, about half the compile
-# time of -O3: the math it calls runs in mg_engine, which stays -O3
-# (docs/testing.md, "Build time").
+# Service glue (requests, store, scheduling) at -O1, 0.91x the compile time
+# of -O3 (its time goes to parsing headers): the math it calls runs in
+# mg_engine, which stays -O3 (docs/testing.md, "Build time").
 target_compile_options(mg_service PRIVATE -O1)
 # httplib's classes change layout with these; users of httplib.h need them.
 target_compile_definitions(mg_service PUBLIC CPPHTTPLIB_OPENSSL_SUPPORT

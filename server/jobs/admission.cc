@@ -109,8 +109,8 @@ CaptureShape CaptureShapeOf(const pb::Job& job, const std::string& input_dir) {
     auto d = ReadImageDims(photo);
     if (!d.ok()) continue;  // the upload's own checks name it
     dims.push_back(*d);
-    if (PhotoDecodeBytes(*d) > largest) {
-      largest = PhotoDecodeBytes(*d);
+    if (const int64_t bytes = PhotoDecodeBytes(*d); bytes > largest) {
+      largest = bytes;
       shape.largest_photo = fs::path(photo).filename().string();
     }
   }

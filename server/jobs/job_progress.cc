@@ -32,12 +32,6 @@ double LiveProgress::seconds_quiet() const {
   return (SteadyNowNs() - updated_ns_.load()) * 1e-9;
 }
 
-int64_t LiveProgress::SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 JobProgress::JobProgress(std::string job_id, const pb::JobOptions& options,
                          EventHub* hub, ServiceMetrics* metrics,
                          EtaEstimator* eta, LiveProgress* live, Now now)

@@ -14,6 +14,7 @@
 #include "server/events/event_hub.h"
 #include "server/jobs/eta.h"
 #include "server/metrics/service_metrics.h"
+#include "server/util/clock.h"
 
 namespace mg::server {
 
@@ -29,8 +30,6 @@ class LiveProgress {
   double seconds_quiet() const;
 
  private:
-  static int64_t SteadyNowNs();
-
   std::atomic<double> eta_seconds_{-1};  // latest whole-job estimate
   std::atomic<int64_t> updated_ns_{SteadyNowNs()};
   mutable std::mutex mu_;

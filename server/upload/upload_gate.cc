@@ -6,12 +6,6 @@
 #include "server/util/error_reason.h"
 namespace mg::server {
 
-int64_t UploadGate::SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 UploadGate::Stream::Stream(UploadGate* gate, std::function<void()> cancel)
     : gate_(gate),
       cancel_(std::move(cancel)),

@@ -17,12 +17,12 @@
 #include <thread>
 
 #include "core/engine/status.h"
+#include "server/util/clock.h"
 
 namespace mg::server {
 
 class UploadGate {
  public:
-  static int64_t SteadyNowNs();
   struct Limits {
     int max_uploads = 64;
     int tenant_max_uploads = 16;

@@ -1,4 +1,5 @@
-// Wall-clock milliseconds since the Unix epoch (job timestamps).
+// Wall-clock milliseconds since the Unix epoch (job timestamps), and the
+// steady clock in nanoseconds (idle timers and quiet spells).
 #pragma once
 
 #include <chrono>
@@ -9,6 +10,12 @@ namespace mg::server {
 inline int64_t NowUnixMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
              std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+inline int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
