@@ -22,6 +22,7 @@ ReconstructOptions PublicOptions() {
   o.trial_iterations = kPublicDefaults.trial_iterations;
   o.refine_iterations = kPublicDefaults.refine_iterations;
   o.refine_lr = kPublicDefaults.refine_lr;
+  o.noise_lr_scale = kPublicDefaults.noise_lr_scale;
   o.public_mode = true;
   return o;
 }
@@ -99,7 +100,8 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
         "schedule=alternate|joint|sequential, decay=constant|cosine, "
         "phase-steps=N, lr=X, beta1=X (below 1), lr-final=X, warmup=N, "
         "noise-lr=X, trials=N, "
-        "min=N, max=N, window=N, tol=X, vgg-views=N or polish=0|1");
+        "min=N, max=N, window=N, tol=X, val=N, patience=X, vgg-views=N or "
+        "polish=0|1");
   };
   if (key == "schedule") {
     if (value == "alternate") {
@@ -149,6 +151,10 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     o.window = n;
   } else if (key == "tol") {
     o.rel_tolerance = x;
+  } else if (key == "val") {
+    o.validation_views = n;
+  } else if (key == "patience") {
+    o.validation_patience = x;
   } else if (key == "phase-steps") {
     o.phase_steps = n;
   } else if (key == "vgg-views") {

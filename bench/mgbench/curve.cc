@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <fstream>
 
 #include "bench/mgbench/metrics.h"
 #include "core/engine/flash_renderer.h"
@@ -126,6 +127,7 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
   rec.start = result->start;
   rec.maps_finite = AllFinite(result->maps);
   rec.final_errors = evaluator.Evaluate(result->maps);
+  rec.maps = result->maps;
   CurvePoint last;
   last.seconds = rec.seconds;
   last.iteration = rec.steps;
@@ -134,6 +136,13 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
   rec.points.push_back(last);
   if (scene.truth.defined()) rec.map_rmse = MapRmse(result->maps, scene.truth);
   return rec;
+}
+
+Status WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) return InternalError("cannot write " + path);
+  return OkStatus();
 }
 
 std::string RunsToJson(const std::vector<RunRecord>& runs) {

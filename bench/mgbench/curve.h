@@ -54,6 +54,7 @@ struct RunRecord {
   ViewErrors final_errors;
   std::map<std::string, double> map_rmse;  // synthetic scenes only
   std::string options_json;
+  torch::Tensor maps;  // the maps the job returned, on the CPU
 };
 
 // Runs `config` (iterations already scaled) on `scene`. `model` may be null
@@ -63,5 +64,8 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
 
 // bench.json: a top-level array of runs with config, scene and points.
 std::string RunsToJson(const std::vector<RunRecord>& runs);
+
+// Writes `text` to `path`; the error names the path.
+Status WriteFile(const std::string& path, const std::string& text);
 
 }  // namespace mg::bench

@@ -1,12 +1,10 @@
 #include "bench/mgbench/device_jobs.h"
 
-#include <torch/cuda.h>
 #include <torch/torch.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 #include "bench/mgbench/bench_model.h"
 #include "bench/mgbench/configs.h"
@@ -20,6 +18,9 @@
 #include "core/engine/optim/reconstruct.h"
 #include "core/engine/studio_environment.h"
 #include "core/engine/threads.h"
+#ifdef MG_BENCH_IO
+#include "core/io/capture_io.h"
+#endif
 
 namespace mg::bench {
 
@@ -29,10 +30,6 @@ using Clock = std::chrono::steady_clock;
 
 double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-void Sync(torch::Device device) {
-  if (device.is_cuda()) torch::cuda::synchronize();
 }
 
 // An in-manifold scene with its maps upsampled to the photos' full size and
@@ -78,31 +75,41 @@ std::string MemoryJson(torch::Device device) {
   return j.str();
 }
 
-// The whole default job as a user gets it from an in-memory capture.
-StatusOr<std::string> DefaultJobJson(const Scene& scene, const Model& model,
-                                     const BenchConfig& config,
+// The whole default job as a user gets it from an in-memory capture: its
+// curve run (Reconstruct, less the error evaluations) and the preview of the
+// maps it returned.
+StatusOr<std::string> DefaultJobJson(const RunRecord& run,
                                      const DeviceJobSettings& s) {
-  ReconstructOptions o = config.options;
-  o.holdout = scene.holdout;
-  ResetDevicePeak(s.device);
-  const auto t0 = Clock::now();
-  MG_ASSIGN_OR_RETURN(ReconstructResult result,
-                      Reconstruct(scene.capture, &model, o, nullptr, nullptr));
-  Sync(s.device);
-  const double reconstruct_s = Since(t0);
-  MG_ASSIGN_OR_RETURN(const double preview_s, PreviewSeconds(result.maps, s));
+  MG_ASSIGN_OR_RETURN(const double preview_s, PreviewSeconds(run.maps, s));
   JsonObject j;
-  j.Add("config", config.name)
-      .Add("reconstruct_seconds", reconstruct_s)
+  j.Add("config", run.config)
+      .Add("reconstruct_seconds", run.seconds)
       .Add("preview_seconds", preview_s)
-      .Add("job_seconds", reconstruct_s + preview_s)
-      .Add("iterations", result.iterations)
-      .Add("trial_iterations", result.trial_iterations)
-      .Add("heldout_rmse", result.heldout_rmse)
-      .Raw("memory", MemoryJson(s.device));
+      .Add("job_seconds", run.seconds + preview_s)
+      .Add("iterations", run.iterations)
+      .Add("trial_iterations", run.trial_iterations)
+      .Add("heldout_rmse", run.final_errors.heldout_rmse);
   std::printf("default job: %.2f s (reconstruct %.2f s + preview %.2f s)\n",
-              reconstruct_s + preview_s, reconstruct_s, preview_s);
+              run.seconds + preview_s, run.seconds, preview_s);
   return j.str();
+}
+
+StatusOr<Scene> SceneFor(const Model& model, const DeviceJobSettings& s) {
+  if (s.scene == "manifold-1") return FullSizeScene(model, s);
+  if (s.scene == "cards-blue") {
+#ifdef MG_BENCH_IO
+    MG_ASSIGN_OR_RETURN(Capture c, LoadCapture(s.cards_dir));
+    return CaptureScene(s.cards_dir, c.resolution());
+#else
+    return FailedPreconditionError(
+        "cards-blue needs image I/O: this mgbench was built with "
+        "MG_ENGINE_ONLY");
+#endif
+  }
+  return InvalidArgumentError(
+      "--device-jobs runs scene manifold-1 or "
+      "cards-blue, not '" +
+      s.scene + "'");
 }
 
 // Seconds at which `run` first has held-out error <= `target`; -1: never.
@@ -112,47 +119,12 @@ double SecondsToReach(const RunRecord& run, double target) {
   return -1;
 }
 
-}  // namespace
-
-RandomModelSpec FullSizeGenerator() {
-  RandomModelSpec spec = PublicSizeSpec();
-  spec.vgg = true;
-  return spec;
-}
-
-Status RunDeviceJobs(const DeviceJobSettings& s, const std::string& out_dir) {
-  SetEngineThreads(s.threads);
-  std::filesystem::create_directories(out_dir);
-  std::string note;
-  MG_ASSIGN_OR_RETURN(const Model host_model,
-                      LoadOrRandomModel(s.model_dir, s.generator, &note));
-  const Scene scene = FullSizeScene(host_model, s);
-  // Moved once, as the server does at start-up.
-  const Model model = host_model.On(s.device);
-  MG_ASSIGN_OR_RETURN(std::vector<BenchConfig> configs,
-                      SelectConfigs(s.configs));
-  const std::string cache = out_dir + "/cache";
-  for (auto& c : configs) {
-    c.options.device = s.device;
-    c.options.cache_dir = cache;
-    ScaleIterations(c.options, s.scale);
-  }
-  MG_ASSIGN_OR_RETURN(const std::string default_job,
-                      DefaultJobJson(scene, model, configs[0], s));
-
-  std::vector<RunRecord> runs;
-  std::vector<std::string> memory;
-  for (const BenchConfig& c : configs) {
-    ResetDevicePeak(s.device);
-    runs.push_back(RunCurve(scene, c, &model, s.snapshot_every, s.threads));
-    memory.push_back(MemoryJson(s.device));
-    const RunRecord& r = runs.back();
-    std::printf("%-10s %6d steps %8.2f s %7.1f ms/step heldout %.4f %s\n",
-                r.config.c_str(), r.steps, r.seconds,
-                r.steps > 0 ? 1e3 * r.seconds / r.steps : 0.0,
-                r.final_errors.heldout_rmse, r.status.c_str());
-    std::fflush(stdout);
-  }
+// device_jobs.json with the runs so far (the first is the default job).
+Status WriteDeviceJobs(const DeviceJobSettings& s, const Scene& scene,
+                       const std::string& note, const std::string& default_job,
+                       const std::vector<RunRecord>& runs,
+                       const std::vector<std::string>& memory,
+                       const std::string& out_dir) {
   double public_final = -1;
   for (const RunRecord& r : runs)
     if (r.config == "public") public_final = r.final_errors.heldout_rmse;
@@ -175,15 +147,60 @@ Status RunDeviceJobs(const DeviceJobSettings& s, const std::string& out_dir) {
   out.Add("model", note)
       .Add("device", s.device.str())
       .Add("scene", scene.name)
-      .Add("photo_resolution", s.photo_resolution)
-      .Add("views", s.views)
+      .Add("photo_resolution", scene.capture.resolution())
+      .Add("views", scene.capture.num_views())
       .Add("public_final_heldout_rmse", public_final)
       .Raw("default_job", default_job)
       .Raw("configs", "[" + items + "]")
       .Raw("curves", RunsToJson(runs));
-  std::ofstream f(out_dir + "/device_jobs.json");
-  f << out.str();
-  if (!f) return InternalError("cannot write " + out_dir + "/device_jobs.json");
+  return WriteFile(out_dir + "/device_jobs.json", out.str());
+}
+
+}  // namespace
+
+RandomModelSpec FullSizeGenerator() {
+  RandomModelSpec spec = PublicSizeSpec();
+  spec.vgg = true;
+  return spec;
+}
+
+Status RunDeviceJobs(const DeviceJobSettings& s, const std::string& out_dir) {
+  SetEngineThreads(s.threads);
+  std::filesystem::create_directories(out_dir);
+  std::string note;
+  MG_ASSIGN_OR_RETURN(const Model host_model,
+                      LoadOrRandomModel(s.model_dir, s.generator, &note));
+  MG_ASSIGN_OR_RETURN(const Scene scene, SceneFor(host_model, s));
+  // Moved once, as the server does at start-up.
+  const Model model = host_model.On(s.device);
+  MG_ASSIGN_OR_RETURN(std::vector<BenchConfig> configs,
+                      SelectConfigs(s.configs));
+  const std::string cache = out_dir + "/cache";
+  for (auto& c : configs) {
+    c.options.device = s.device;
+    c.options.cache_dir = cache;
+    ScaleIterations(c.options, s.scale);
+  }
+
+  std::vector<RunRecord> runs;
+  std::vector<std::string> memory;
+  std::string default_job = "null";
+  for (const BenchConfig& c : configs) {
+    ResetDevicePeak(s.device);
+    runs.push_back(RunCurve(scene, c, &model, s.snapshot_every, s.threads));
+    memory.push_back(MemoryJson(s.device));
+    const RunRecord& r = runs.back();
+    std::printf("%-10s %6d steps %8.2f s %7.1f ms/step heldout %.4f %s\n",
+                r.config.c_str(), r.steps, r.seconds,
+                r.steps > 0 ? 1e3 * r.seconds / r.steps : 0.0,
+                r.final_errors.heldout_rmse, r.status.c_str());
+    std::fflush(stdout);
+    if (runs.size() == 1 && r.status == "ok") {
+      MG_ASSIGN_OR_RETURN(default_job, DefaultJobJson(r, s));
+    }
+    MG_RETURN_IF_ERROR(
+        WriteDeviceJobs(s, scene, note, default_job, runs, memory, out_dir));
+  }
   return OkStatus();
 }
 

@@ -33,8 +33,10 @@ Modes (any combination; --quick when none is given):
                  -> DIR/stability.json
   --skips        what each skip saves and costs -> DIR/skips.json
   --device-jobs  the default, public and paper jobs through Reconstruct on a
-                 synthetic capture at --res (default 512) on --device, plus
-                 the preview -> DIR/device_jobs.json (scripts/gpu-bench)
+                 synthetic capture at --res (default 512), or with --scenes
+                 cards-blue the capture at its own size, on --device, plus
+                 the preview -> DIR/device_jobs.json, rewritten after each
+                 job (scripts/gpu-bench)
   --tf32-error   generator, VGG and renderer on --device with TF32 off and
                  on against the CPU (float64 renderer), and the forward
                  pass's speed -> DIR/tf32_error.json (scripts/gpu-bench)
@@ -53,8 +55,8 @@ Options:
                      NAME+key=value+... changes options of NAME (e.g.
                      adaptive+lr=0.05+schedule=joint; keys: optimizer,
                      schedule, decay, phase-steps, lr, lr-final, warmup,
-                     noise-lr, beta1, trials, min, max, window, tol, vgg-views,
-                     polish)
+                     noise-lr, beta1, trials, min, max, window, tol, val,
+                     patience, vgg-views, polish)
   --snapshot-every N steps between error points
   --device D         cpu, cuda or cuda:N (matrix jobs and throughput)
   --budget-s S       throughput: skip jobs that would not fit
@@ -200,6 +202,8 @@ int main(int argc, char** argv) {
     if (*every > 0) d.snapshot_every = *every;
     if (*scale > 0) d.scale = *scale;
     d.configs = f.Get("configs", d.configs);
+    d.scene = f.Get("scenes", d.scene);
+    d.cards_dir = f.Get("cards", DefaultCards());
     d.threads = n_threads;
     if (auto s = RunDeviceJobs(d, out); !s.ok()) return Fail(s);
   }

@@ -54,13 +54,6 @@ StatusOr<Scene> MakeScene(const std::string& name, const MatrixSettings& s,
   return ProceduralScene(name, s.scene_resolution, s.views, 7);
 }
 
-Status WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  if (!f) return InternalError("cannot write " + path);
-  return OkStatus();
-}
-
 }  // namespace
 
 MatrixSettings QuickMatrix() {

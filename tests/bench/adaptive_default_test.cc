@@ -1,11 +1,12 @@
-// The default (`adaptive`) against the public schedule on two quick-matrix
-// scenes (docs/benchmarks.md, "Choosing the default"). Work is counted in
-// optimiser steps (a batched step of two starts once): deterministic, and
-// on a shared machine unlike seconds independent of the load; mgbench
-// --quick reports the same in seconds. On both scenes the default must
-// reach public's final held-out error within a third of public's steps
-// (the issue's bar): with torch's momentum decay 0.9 the in-manifold scene
-// took 60 of 108 steps, with the default's 0.5 it takes 20.
+// The default (`adaptive`) against the public schedule at full budgets on
+// two quick-matrix scenes, one with the start race (cards-blue) and one
+// without (docs/benchmarks.md, "Issue 23's targets"). Work is counted in
+// optimiser steps, a race step of two starts twice: deterministic, and on
+// a shared machine unlike seconds independent of the load; mgbench reports
+// the same in seconds. The maps the default returns must score at or
+// below public's final held-out error, at a fifth of public's work or less
+// (measured: 148 and 100 of 1160; with the training-loss stop manifold-1
+// took 281 and cards-blue ran to the 1000-step cap).
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
@@ -21,13 +22,17 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct Reach {
-  int public_steps = 0;
-  int default_steps = -1;  // first step at or below public's final error
+struct Outcome {
+  double public_final = 0, returned = 0;
+  int public_work = 0, default_work = 0;  // steps, race steps twice
 };
 
-std::map<std::string, Reach> RunMatrix(const std::string& scenes) {
-  std::map<std::string, Reach> out;
+int Work(const json& run) {
+  return run.at("steps").get<int>() + run.at("trial_iterations").get<int>();
+}
+
+std::map<std::string, Outcome> RunMatrix(const std::string& scenes) {
+  std::map<std::string, Outcome> out;
   const std::string binary = std::string(MG_BINARY_DIR) + "/bench/mgbench";
   EXPECT_TRUE(fs::exists(binary)) << binary << " not built";
   std::string tmpl =
@@ -37,7 +42,7 @@ std::map<std::string, Reach> RunMatrix(const std::string& scenes) {
     return out;
   }
   const fs::path dir = tmpl;
-  const std::string cmd = binary + " --quick --scenes " + scenes +
+  const std::string cmd = binary + " --quick --scale 1 --scenes " + scenes +
                           " --configs public,adaptive --threads 1 --out " +
                           dir.string() + " > " + (dir / "log.txt").string() +
                           " 2>&1";
@@ -47,35 +52,31 @@ std::map<std::string, Reach> RunMatrix(const std::string& scenes) {
   }
   std::ifstream f(dir / "bench.json");
   const json runs = json::parse(f);
-  std::map<std::string, double> target;
   for (const auto& r : runs) {
-    if (r.at("config") != "public") continue;
-    target[r.at("scene")] = r.at("final").at("heldout_rmse");
-    out[r.at("scene")].public_steps = r.at("steps");
-  }
-  for (const auto& r : runs) {
-    if (r.at("config") != "adaptive") continue;
-    const std::string scene = r.at("scene");
-    for (const auto& p : r.at("points")) {
-      if (p.at("heldout_rmse").get<double>() <= target.at(scene)) {
-        out[scene].default_steps = p.at("iteration");
-        break;
-      }
+    Outcome& o = out[r.at("scene")];
+    const double last = r.at("points").back().at("heldout_rmse");
+    if (r.at("config") == "public") {
+      o.public_final = last;
+      o.public_work = Work(r);
+    } else if (r.at("config") == "adaptive") {
+      o.returned = last;
+      o.default_work = Work(r);
     }
   }
   fs::remove_all(dir);
   return out;
 }
 
-TEST(AdaptiveDefault, ReachesPublicFinalErrorInAFractionOfItsSteps) {
-  const auto reach = RunMatrix("manifold-1,glossy");
-  ASSERT_EQ(reach.size(), 2u);
-  for (const auto& [scene, r] : reach) {
+TEST(AdaptiveDefault, BeatsPublicsFinalErrorInAFifthOfItsWork) {
+  const auto outcomes = RunMatrix("manifold-1,cards-blue");
+  ASSERT_EQ(outcomes.size(), 2u);
+  for (const auto& [scene, o] : outcomes) {
     SCOPED_TRACE(scene);
-    ASSERT_GT(r.public_steps, 0);
-    ASSERT_GE(r.default_steps, 0) << "never reached public's final error";
-    EXPECT_LE(3 * r.default_steps, r.public_steps)
-        << r.default_steps << " of " << r.public_steps;
+    ASSERT_GT(o.public_work, 1000);
+    ASSERT_GT(o.default_work, 0);
+    EXPECT_LE(o.returned, o.public_final);
+    EXPECT_LE(5 * o.default_work, o.public_work)
+        << o.default_work << " of " << o.public_work;
   }
 }
 

@@ -196,6 +196,36 @@ TEST(BenchTargets, NamesEachMissedTargetAndFailsOnAny) {
   if (!HasFailure()) fs::remove_all(out);
 }
 
+// --default reads a screened variant of the same run as the default; scenes
+// without it are left out.
+TEST(BenchTargets, ReadsANamedVariantAsTheDefault) {
+  const auto out = FreshDir("targets-variant");
+  const json runs = {
+      BenchRun("public", "slow", {{0, 0, 0.3}, {1080, 100, 0.10}}),
+      BenchRun("adaptive", "slow",
+               {{0, 0, 0.3}, {50, 10, 0.0900}, {250, 50, 0.0899}}),
+      BenchRun("adaptive+tol=0.01", "slow",
+               {{0, 0, 0.3}, {50, 10, 0.0905}, {60, 12, 0.0900}}),
+      BenchRun("public", "other", {{0, 0, 0.3}, {1080, 100, 0.10}}),
+      BenchRun("adaptive", "other", {{0, 0, 0.3}, {50, 10, 0.12}})};
+  std::ofstream(out / "bench.json") << runs.dump();
+  const std::string cmd =
+      std::string(MG_SOURCE_DIR) + "/scripts/bench-targets " +
+      (out / "bench.json").string() + " --default adaptive+tol=0.01 > " +
+      (out / "table.txt").string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  std::ifstream in(out / "table.txt");
+  const std::string text((std::istreambuf_iterator<char>(in)),
+                         std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("slow"), std::string::npos) << text;
+  EXPECT_EQ(text.find("other"), std::string::npos) << text;
+  EXPECT_NE(text.find("1 scenes, 0 target(s) missed"), std::string::npos)
+      << text;
+  if (!HasFailure()) fs::remove_all(out);
+}
+
 TEST(Mgbench, RejectsUnknownConfigsByName) {
   ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " not built";
   const auto out = FreshDir("bad");
@@ -240,4 +270,31 @@ TEST(Mgbench, DeviceJobsRecordsTheDefaultJobAndEachSchedule) {
   EXPECT_EQ(names, (std::set<std::string>{"adaptive", "public", "paper"}));
   EXPECT_GT(j.at("public_final_heldout_rmse").get<double>(), 0);
   EXPECT_EQ(j.at("curves").size(), 3u);
+}
+
+// The same jobs on the bundled capture at its own size (512^2): the
+// default refines to it, and each job's held-out error is scored there.
+TEST(Mgbench, DeviceJobsRunTheBundledCaptureAtItsOwnSize) {
+  const auto out = FreshDir("device_jobs_cards");
+  ASSERT_EQ(RunBench("--device-jobs --device cpu --scenes cards-blue "
+                     "--gen-res 32 --gen-channels 16 --scale 0.02 "
+                     "--configs adaptive,public --snapshot-every 2",
+                     out),
+            0)
+      << std::ifstream(out / "log.txt").rdbuf();
+  const json j = ReadJson(out / "device_jobs.json");
+  EXPECT_EQ(j.at("scene"), "cards-blue");
+  EXPECT_EQ(j.at("photo_resolution"), 512);
+  EXPECT_EQ(j.at("views"), 7);
+  ASSERT_EQ(j.at("curves").size(), 2u);
+  for (const auto& run : j.at("curves")) {
+    SCOPED_TRACE(run.at("config").dump());
+    // The returned maps are at the photos' size: the last stage refined.
+    EXPECT_EQ(run.at("points").back().at("stage"), "final");
+    bool refined = false;
+    for (const auto& p : run.at("points"))
+      refined = refined || p.at("stage") == "refine";
+    EXPECT_TRUE(refined);
+  }
+  EXPECT_NE(RunBench("--device-jobs --scenes nosuch", FreshDir("dj_bad")), 0);
 }

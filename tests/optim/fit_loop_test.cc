@@ -27,7 +27,7 @@ struct Bowl {
     p.evaluate = [this](Phase) {
       auto l = (x - target).pow(2).mean(1);
       if (poison(calls++)) l = l * std::nan("");
-      return LossTerms{l, torch::zeros_like(l), l};
+      return LossTerms{l, torch::zeros_like(l), l, {}};
     };
     return p;
   }
@@ -209,7 +209,7 @@ TEST(FitLoop, TheGroupAPhaseDoesNotStepStaysBitIdentical) {
   p.evaluate = [&](Phase phase) {
     phases.push_back(phase);
     auto l = (a - 1).pow(2).sum(1) + (b + 2).pow(2).sum(1);
-    return LossTerms{l, torch::zeros_like(l), l};
+    return LossTerms{l, torch::zeros_like(l), l, {}};
   };
   Trace trace({a, b});
   FitContext ctx;

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
+#include <map>
+
 namespace mg {
 namespace {
 
@@ -45,7 +48,7 @@ struct TwoPhases {
         l = noise_level + 0 * y.sum(1);
       else
         l = 1.0 + (wplus_flat ? 0 * x : x.pow(2)).sum(1);
-      return LossTerms{l, torch::zeros_like(l), l};
+      return LossTerms{l, torch::zeros_like(l), l, {}};
     };
     return p;
   }
@@ -87,6 +90,105 @@ TEST(FitLoop, AdaptiveStoppingStopsWhenEveryPhaseHasStalled) {
   ASSERT_TRUE(out.ok()) << out.status().ToString();
   EXPECT_GE(out->iterations, 60);
   EXPECT_LE(out->iterations, 120);
+}
+
+TEST(ValidationStop, WaitsAFractionOfTheStepsToTheLastRealGain) {
+  ValidationStop v(/*rel_tolerance=*/0.01, /*patience=*/0.25,
+                   /*min_patience=*/5);
+  for (int i = 1; i <= 40; ++i) v.Add(i, 1.0 / i);  // gains of > 1 % a step
+  EXPECT_FALSE(v.Converged(40));
+  // From step 41 on, gains under 1 % of the score at the last real gain:
+  // they are kept as better iterates but do not restart the wait.
+  double score = 1.0 / 40;
+  for (int i = 41; i <= 49; ++i) {
+    score *= 0.999;
+    EXPECT_TRUE(v.Add(i, score)) << i;  // still the best so far
+    EXPECT_FALSE(v.Converged(i)) << i;
+  }
+  EXPECT_TRUE(v.Add(50, score * 0.999));
+  EXPECT_TRUE(v.Converged(50));  // 40 + ceil(0.25 x 40)
+}
+
+TEST(ValidationStop, ARiseIsNoGainAndShortRunsWaitTheLeastPatience) {
+  ValidationStop v(0.01, 0.25, 5);
+  EXPECT_FALSE(v.Converged(100));  // nothing scored yet
+  EXPECT_TRUE(v.Add(1, 1.0));
+  EXPECT_TRUE(v.Add(2, 0.5));
+  EXPECT_FALSE(v.Add(3, 0.8));
+  EXPECT_FALSE(v.Add(4, std::nan("")));
+  EXPECT_FALSE(v.Converged(6));
+  EXPECT_TRUE(v.Converged(7));  // 2 + max(5, ceil(0.5))
+}
+
+// Training loss x^2 falls all the way to 0; the validation score |x - 3|
+// is lowest at x = 3, which the fit passes on its way down from 10.
+struct OverfitsPastThree {
+  torch::Tensor x = torch::full({1, 1}, 10.0).set_requires_grad(true);
+  std::map<double, double> x_at_score;  // validation score -> x scored
+
+  FitProblem Problem() {
+    FitProblem p;
+    p.groups.push_back({"x", {x}, {Phase::kPixels}});
+    p.single_phase = Phase::kPixels;
+    p.evaluate = [this](Phase) {
+      auto l = x.pow(2).sum(1);
+      LossTerms t{l, torch::zeros_like(l), l, {}};
+      t.validation = (x.detach() - 3).abs().sum(1);
+      x_at_score[t.validation.item<double>()] = x.item<double>();
+      return t;
+    };
+    return p;
+  }
+};
+
+FitSettings OnValidation(int read_every) {
+  FitSettings s;
+  s.stage = "optimise";
+  s.start = "mean";
+  s.iterations = 2000;
+  s.adaptive = true;
+  s.stop_on_validation = true;
+  s.min_iterations = 10;
+  s.window = 10;
+  s.rel_tolerance = 1e-3;
+  s.patience = 0.25;
+  s.lr = 0.05;
+  s.read_every = read_every;
+  return s;
+}
+
+TEST(FitLoop, StopsOnTheValidationScoreAndReturnsItsBestIterate) {
+  for (int read_every : {1, 4}) {
+    OverfitsPastThree p;
+    auto problem = p.Problem();
+    FitContext ctx;
+    auto out = RunFit(problem, OnValidation(read_every), ctx);
+    ASSERT_TRUE(out.ok()) << out.status().ToString();
+    // Lr 0.05 from 10 passes 3 after about 140 steps; the training loss
+    // alone would run all 2000.
+    EXPECT_LT(out->iterations, 400) << read_every;
+    ASSERT_GT(out->best_iteration, 0);
+    EXPECT_LT(out->best_iteration, out->iterations);
+    // The returned variables are exactly those of the best score.
+    const double best = p.x_at_score.begin()->first;
+    EXPECT_LT(best, 0.06);
+    EXPECT_DOUBLE_EQ(p.x.item<double>(), p.x_at_score.begin()->second)
+        << read_every;
+    EXPECT_NEAR(out->total[0], std::pow(p.x.item<double>(), 2), 1e-5);  // float
+  }
+}
+
+TEST(FitLoop, WithoutTheValidationRuleTheSameFitRunsOnItsLoss) {
+  OverfitsPastThree p;
+  auto problem = p.Problem();
+  FitContext ctx;
+  FitSettings s = OnValidation(1);
+  s.stop_on_validation = false;
+  s.iterations = 600;
+  auto out = RunFit(problem, s, ctx);
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  EXPECT_EQ(out->best_iteration, 0);
+  EXPECT_LT(std::abs(p.x.item<double>()), 1.0);  // past 3, towards 0
 }
 
 }  // namespace

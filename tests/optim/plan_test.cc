@@ -35,6 +35,40 @@ std::vector<std::string> Names(const ReconstructionPlan& p) {
 
 using Strings = std::vector<std::string>;
 
+TEST(Plan, TheDefaultLatentFitStopsOnAValidationViewWhenItCanSpareOne) {
+  const auto p = Plan(ReconstructOptions{}, Facts());
+  const StopRule& main = p.stages[1].stop;
+  EXPECT_EQ(main.validation_views, kAdaptiveDefaults.validation_views);
+  EXPECT_GT(main.validation_views, 0);
+  EXPECT_DOUBLE_EQ(main.patience, kAdaptiveDefaults.validation_patience);
+  EXPECT_EQ(p.stages[0].stop.validation_views, 0);  // trials: fixed steps
+  // Its best iterate makes the faster noise rate safe; without it, 1x.
+  EXPECT_EQ(p.stages[1].noise_lr_scale, kValidatedNoiseLrScale);
+  EXPECT_NE(p.ToText().find("validation view"), std::string::npos);
+  // Three fitted views cannot spare one: the loss rule, and a note says so.
+  PlanFacts few = Facts();
+  few.photos = 3;
+  const auto q = Plan(ReconstructOptions{}, few);
+  EXPECT_EQ(q.stages[1].stop.validation_views, 0);
+  bool noted = false;
+  for (const auto& n : q.notes)
+    noted = noted || n.find("too few to spare") != std::string::npos;
+  EXPECT_TRUE(noted);
+  EXPECT_EQ(q.stages[1].noise_lr_scale, 1);
+  ReconstructOptions fixed;
+  fixed.iterations = 150;
+  EXPECT_EQ(Plan(fixed, Facts()).stages[1].noise_lr_scale, 1);
+  ReconstructOptions asked;
+  asked.noise_lr_scale = 3;
+  EXPECT_EQ(Plan(asked, Facts()).stages[1].noise_lr_scale, 3);
+  // Fixed schedules (public, paper) never split their views.
+  ReconstructOptions pub;
+  pub.init = InitMode::kPublic;
+  pub.iterations = kPublicDefaults.iterations;
+  for (const auto& st : Plan(pub, Facts()).stages)
+    EXPECT_EQ(st.stop.validation_views, 0) << st.name;
+}
+
 TEST(Plan, DefaultOnASevenPhoto1024CaptureTrialsFitsAndRefinesTo1024) {
   const auto p = Plan(ReconstructOptions{}, Facts());
   EXPECT_EQ(p.builder, "adaptive");

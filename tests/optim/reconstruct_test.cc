@@ -111,6 +111,47 @@ TEST(Reconstruct, MaterialGanRecoversInManifoldMapsFromTheMeanStart) {
   EXPECT_NE(result->summary_json.find("MSE only"), std::string::npos);
 }
 
+const PlanStage& MainFit(const ReconstructionPlan& plan) {
+  for (const auto& st : plan.stages)
+    if (st.kind == StageKind::kMainFit) return st;
+  ADD_FAILURE() << "no main fit in " << plan.ToText();
+  return plan.stages.front();
+}
+
+// The default latent fit stops on the last fitted view, which it does not
+// fit: changing that photo leaves every latent loss as it was until the
+// stop, and with the split turned off the same change moves them at once.
+TEST(Reconstruct, TheDefaultLatentFitScoresItsValidationViewWithoutFittingIt) {
+  Model model = TinyModel(3);
+  const Capture capture = RenderedCapture(GroundTruthMaps(model, 11), 7);
+  Capture changed = capture;
+  changed.images = capture.images.clone();
+  changed.images[6].fill_(0.9);
+  ReconstructOptions o;
+  o.method = Method::kMaterialGan;
+  o.trial_iterations = 10;
+  o.max_iterations = 300;
+  o.refine_resolutions = {0};
+  auto a = Reconstruct(capture, &model, o, nullptr, nullptr);
+  auto b = Reconstruct(changed, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(MainFit(a->plan).stop.validation_views, 1);
+  EXPECT_GT(a->best_iteration, 0);
+  EXPECT_LE(a->best_iteration, a->iterations);
+  EXPECT_LT(a->iterations, o.max_iterations);
+  EXPECT_NE(a->summary_json.find("\"best_iteration\":"), std::string::npos);
+  // Trial and main-fit losses agree step by step while both runs fit.
+  const size_t common = std::min(a->history.size(), b->history.size());
+  ASSERT_GT(common, 20u);
+  for (size_t i = 0; i < common; ++i)
+    ASSERT_EQ(a->history[i].total, b->history[i].total) << i;
+  o.validation_views = 0;
+  auto c = Reconstruct(changed, &model, o, nullptr, nullptr);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(MainFit(c->plan).stop.validation_views, 0);
+  EXPECT_NE(c->history[0].total, a->history[0].total);
+}
+
 // The polish stage (refine_at_working): per-pixel steps on the decoded
 // latent maps at the working resolution, which fit the photos better than
 // the generator's maps alone, and stay in the encoded range.

@@ -27,26 +27,50 @@ struct ScheduleDefaults {
   // Refinement stages (per-pixel, MSE only, persistent Adam).
   int refine_iterations;
   double refine_lr;
+  // Adaptive stopping on views split off the fitted ones (fit_stop.h
+  // ValidationStop): how many, and the patience after the last gain as a
+  // fraction of the steps up to it. 0 views: the training-loss stall rule.
+  int validation_views;
+  double validation_patience;
+  // The main fit's noise rate relative to lr; 0 = kValidatedNoiseLrScale
+  // when it stops on validation views, else 1.
+  double noise_lr_scale;
 };
+
+// The noise's rate relative to lr in a main fit that stops on validation
+// views. Of issue 23's 24 targets on the eight quick scenes at full budgets
+// 10x missed 5, 5x 10, 3x 9, 2x 8 (metallic and normals ran to the cap),
+// 1x 13 (docs/benchmarks.md). Only with that stop: its best iterate bounds
+// the overshoot, while a fixed 150-step fit on the tiny test model ended
+// with worse maps than its start.
+inline constexpr double kValidatedNoiseLrScale = 10;
 
 // Persistent Adam at lr 0.1 with momentum decay 0.5: on eight quick-matrix
 // scenes it reached the public schedule's final held-out error in 15-30 of
 // that schedule's 108 steps; torch's 0.9 took 20-90, lr 0.02 75 or never
-// (docs/benchmarks.md, "Choosing the default" and "Third round").
+// (docs/benchmarks.md, "Choosing the default" and "Third round"). At full
+// budgets ("Issue 23's targets") a 30-step race, a stop on one validation
+// view (no 1 % gain for a quarter of the steps, at least 30, after at least
+// 40) and the noise at 10x the rate returned lower held-out error than
+// public's on 7 of 8 scenes in 0.09-0.18 of its time; the training-loss
+// stall rule ran 5 of them to the 1000-step cap.
 inline constexpr ScheduleDefaults kAdaptiveDefaults = {
     OptimizerMode::kAdam,
     0.1,
     0.5,
     0,
-    80,
-    100,
+    30,
+    40,
     1000,
-    1e-3,
-    50,
-    400,
+    0.01,
+    30,
+    125,
     0,
     20,
     0.01,
+    1,
+    0.25,
+    0,
 };
 // The public code (docs/model-format.md): fresh Adam every step, lr 0.02,
 // 1000 steps, 80-step trials, 20 refinement steps at lr 0.01 per stage.
@@ -63,7 +87,10 @@ inline constexpr ScheduleDefaults kPublicDefaults = {
     1000,
     0,
     20,
-    0.01};
+    0.01,
+    0,
+    0,
+    1};
 // The paper: 2000 steps at lr 0.01, both starts to the end.
 inline constexpr ScheduleDefaults kPaperDefaults = {
     OptimizerMode::kPublicFreshAdam,
@@ -78,7 +105,10 @@ inline constexpr ScheduleDefaults kPaperDefaults = {
     2000,
     0,
     20,
-    0.01};
+    0.01,
+    0,
+    0,
+    1};
 
 // Default output: refine by doublings up to the photos' size, at most this
 // unless refinement resolutions are asked for explicitly.

@@ -72,6 +72,8 @@ struct PendingStep {
   LossTerms terms;
   torch::Tensor finite;  // FiniteFlag
   double seconds = 0;
+  std::vector<torch::Tensor> before;  // the variables `terms` were taken at,
+                                      // kept when stopping on validation
 };
 
 // One RunFit: steps are taken at once and read back every
@@ -83,7 +85,9 @@ class FitRun {
       : p_(problem),
         s_(settings),
         ctx_(ctx),
-        stall_(settings.window, settings.rel_tolerance) {
+        stall_(settings.window, settings.rel_tolerance),
+        validation_(settings.rel_tolerance, settings.patience,
+                    settings.window) {
     for (const auto& g : p_.groups)
       adams_.emplace_back(g.tensors, s_.lr, s_.optimizer, s_.adam_beta1);
     start_names_ = SplitStarts(s_.start, p_.groups[0].tensors[0].size(0));
@@ -111,6 +115,9 @@ class FitRun {
   GoodState good_;    // the last state read finite
   GoodState before_;  // the state before the latest step's update
   PhaseStallTest stall_;
+  ValidationStop validation_;
+  std::vector<torch::Tensor> best_;  // the best iterate by validation
+  int best_iteration_ = 0;
   std::vector<PendingStep> pending_;
   std::vector<double> host_;  // pending_'s values as read, per step
   Clock::time_point saved_ = Clock::now();
@@ -138,9 +145,11 @@ PendingStep FitRun::Step(Phase phase, int i) {
     ctx_.inject_nan_at.erase(poison);
   }
   loss.backward();
-  st.terms = {terms.mse.detach(), terms.vgg.detach(), terms.total.detach()};
+  st.terms = {terms.mse.detach(), terms.vgg.detach(), terms.total.detach(),
+              terms.validation};  // scored without a graph
   st.finite = FiniteFlag(loss, p_, phase);
   before_.Save(p_, adams_);
+  if (s_.stop_on_validation) st.before = before_.variables;
   const double factor = LrFactor(s_, i);
   for (size_t k = 0; k < adams_.size(); ++k) {
     if (!Active(p_.groups[k], phase)) continue;
@@ -162,13 +171,14 @@ bool FitRun::ReadDue(int i) const {
 }
 
 // Reads the pending steps' flags and losses in one device-to-host copy:
-// [finite, mse x B, vgg x B, total x B] per step.
+// [finite, mse x B, vgg x B, total x B, validation x B when scored] per step.
 StatusOr<FitRun::Verdict> FitRun::Read() {
   std::vector<torch::Tensor> parts;
   for (const auto& st : pending_) {
     parts.push_back(st.finite);
-    for (const auto* t : {&st.terms.mse, &st.terms.vgg, &st.terms.total})
-      parts.push_back(t->to(torch::kFloat64).reshape({-1}));
+    for (const auto* t :
+         {&st.terms.mse, &st.terms.vgg, &st.terms.total, &st.terms.validation})
+      if (t->defined()) parts.push_back(t->to(torch::kFloat64).reshape({-1}));
   }
   const torch::Tensor host = ReadToHost(torch::cat(parts));
   host_.assign(host.data_ptr<double>(), host.data_ptr<double>() + host.numel());
@@ -210,7 +220,8 @@ Status FitRun::RollBack(const PendingStep& bad) {
 // History, progress, checkpoint and stop test of the steps just read.
 Status FitRun::Record() {
   const size_t batch = start_names_.size();
-  const size_t stride = 1 + 3 * batch;
+  const size_t stride = host_.size() / pending_.size();
+  const bool scored = stride == 1 + 4 * batch;
   bool checkpoint_due = false;
   for (size_t j = 0; j < pending_.size(); ++j) {
     const PendingStep& st = pending_[j];
@@ -221,12 +232,22 @@ Status FitRun::Record() {
     step.mse.assign(v, v + batch);
     step.vgg.assign(v + batch, v + 2 * batch);
     step.total.assign(v + 2 * batch, v + 3 * batch);
+    if (scored) step.validation.assign(v + 3 * batch, v + 4 * batch);
     step.seconds = st.seconds;
     const double total = RecordStep(p_, s_, start_names_, step, ctx_);
     checkpoint_due =
         checkpoint_due ||
         (s_.checkpoint_every > 0 && step.iteration % s_.checkpoint_every == 0);
-    if (s_.adaptive) {
+    if (s_.adaptive && s_.stop_on_validation && scored) {
+      const double score =
+          *std::min_element(step.validation.begin(), step.validation.end());
+      if (validation_.Add(step.iteration, score)) {
+        best_ = st.before;
+        best_iteration_ = step.iteration;
+      }
+      stalled_ = stalled_ || (step.iteration >= s_.min_iterations &&
+                              validation_.Converged(step.iteration));
+    } else if (s_.adaptive) {
       stall_.Add(st.phase, total);
       stalled_ = stalled_ ||
                  (step.iteration >= s_.min_iterations && stall_.AllStalled());
@@ -269,7 +290,9 @@ StatusOr<FitOutcome> FitRun::Run() {
       break;
     }
   }
+  if (!best_.empty()) RestoreVariables(p_, best_);
   FitOutcome out = EvaluateNow(p_, phase);
+  out.best_iteration = best_.empty() ? 0 : best_iteration_;
   bool final_ok = true;
   for (double t : out.total) final_ok = final_ok && std::isfinite(t);
   if (!final_ok) {  // the last step went bad: keep the last good variables

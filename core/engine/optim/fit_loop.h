@@ -34,6 +34,9 @@ Phase PhaseAt(PhaseSchedule schedule, int phase_steps, int i, int total);
 // Per-start losses of a batch of B independent starts, each [B].
 struct LossTerms {
   torch::Tensor mse, vgg, total;
+  // Error on views that are scored, not fitted (validation_views.h), of the
+  // same variables; undefined when the problem has none.
+  torch::Tensor validation;
 };
 
 struct VariableGroup {
@@ -59,7 +62,13 @@ struct FitSettings {
   int min_iterations = 0;
   double rel_tolerance = 1e-3;
   int window = 50;
-  double deadline_s = 0;  // absolute job clock seconds; 0 = none
+  // Stop on the problem's validation score (ValidationStop, fit_stop.h)
+  // instead of the training loss's stall, and end at its best iterate:
+  // rel_tolerance is then the gain that counts and `window` the least
+  // patience in steps.
+  bool stop_on_validation = false;
+  double patience = 0.25;  // x the steps up to the last gain
+  double deadline_s = 0;   // absolute job clock seconds; 0 = none
   double lr = 0.02;
   LrDecay lr_decay = LrDecay::kConstant;
   double lr_final = 1;        // cosine: lr's fraction at the last step
@@ -104,7 +113,10 @@ struct FitContext {
 
 struct FitOutcome {
   std::vector<double> mse, vgg, total;  // per start, at the final variables
-  int iterations = 0;
+  int iterations = 0;                   // steps taken
+  // The step whose variables the fit returns (stop_on_validation: the best
+  // by the validation score); 0 = the last.
+  int best_iteration = 0;
 };
 
 StatusOr<FitOutcome> RunFit(FitProblem& problem, const FitSettings& settings,

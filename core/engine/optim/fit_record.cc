@@ -41,6 +41,8 @@ double RecordStep(FitProblem& problem, const FitSettings& settings,
     ev.iteration = step.iteration;
     ev.budget = settings.iterations;
     ev.losses = {{"mse", m[best]}, {"vgg", v[best]}, {"total", t[best]}};
+    if (!step.validation.empty())
+      ev.losses["validation"] = step.validation[best];
     if (batch > 1)
       for (int64_t b = 0; b < batch; ++b)
         ev.losses["total_" + start_names[b]] = t[b];

@@ -14,6 +14,7 @@ struct StepRecord {
   Phase phase = Phase::kJoint;
   int iteration = 0;                    // 1-based within the stage
   std::vector<double> mse, vgg, total;  // per start, read from the device
+  std::vector<double> validation;       // per start, when scored
   double seconds = 0;
 };
 

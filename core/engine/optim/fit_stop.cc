@@ -29,4 +29,27 @@ bool PhaseStallTest::AllStalled() const {
   return any;
 }
 
+ValidationStop::ValidationStop(double rel_tolerance, double patience,
+                               int min_patience)
+    : rel_tolerance_(rel_tolerance),
+      patience_(patience),
+      min_patience_(min_patience) {}
+
+bool ValidationStop::Add(int iteration, double score) {
+  if (score < gain_ * (1 - rel_tolerance_)) {
+    gain_ = score;
+    gain_iteration_ = iteration;
+  }
+  if (!(score < best_)) return false;
+  best_ = score;
+  return true;
+}
+
+bool ValidationStop::Converged(int iteration) const {
+  if (gain_iteration_ == 0) return false;
+  const int wait = std::max(
+      min_patience_, static_cast<int>(std::ceil(patience_ * gain_iteration_)));
+  return iteration >= gain_iteration_ + wait;
+}
+
 }  // namespace mg

@@ -11,8 +11,12 @@ LatentProblem::LatentProblem(const stylegan2::Generator& generator,
                              const ImageLoss& loss,
                              const std::vector<LatentStart>& starts,
                              const torch::Tensor& light_power,
-                             bool optimize_light)
-    : generator_(generator), renderer_(renderer), loss_(loss) {
+                             bool optimize_light,
+                             const ValidationViews* validation)
+    : generator_(generator),
+      renderer_(renderer),
+      loss_(loss),
+      validation_(validation) {
   std::vector<torch::Tensor> ws;
   for (const auto& s : starts) {
     names_.push_back(s.name);
@@ -41,8 +45,12 @@ LatentProblem::LatentProblem(const stylegan2::Generator& generator,
   problem_.alternates = true;
   problem_.maps = [this] { return Maps(); };
   problem_.evaluate = [this](Phase phase) {
-    auto renders = renderer_.RenderLinear(Maps(phase), light_);
-    return loss_(renders, phase);
+    const torch::Tensor maps = Maps(phase);
+    LossTerms terms = loss_(renderer_.RenderLinear(maps, light_), phase);
+    if (validation_)
+      terms.validation = validation_->Score(
+          maps, light_.defined() ? light_.detach() : torch::Tensor());
+    return terms;
   };
 }
 

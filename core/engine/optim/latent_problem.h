@@ -11,6 +11,7 @@
 #include "core/engine/flash_renderer.h"
 #include "core/engine/optim/fit_loop.h"
 #include "core/engine/optim/image_loss.h"
+#include "core/engine/optim/validation_views.h"
 #include "core/engine/stylegan2/generator.h"
 
 namespace mg {
@@ -26,11 +27,13 @@ struct LatentStart {
 class LatentProblem {
  public:
   // light_power: initial [3] for starts that carry none; optimised per start
-  // when optimize_light.
+  // when optimize_light. validation: views each step's maps are also scored
+  // on (LossTerms::validation); null for none.
   LatentProblem(const stylegan2::Generator& generator,
                 const FlashRenderer& renderer, const ImageLoss& loss,
                 const std::vector<LatentStart>& starts,
-                const torch::Tensor& light_power, bool optimize_light);
+                const torch::Tensor& light_power, bool optimize_light,
+                const ValidationViews* validation = nullptr);
 
   FitProblem& problem() { return problem_; }
   // [B,9,R,R] clamped encoded maps; gradients reach the groups `phase` steps.
@@ -44,6 +47,7 @@ class LatentProblem {
   const stylegan2::Generator& generator_;
   const FlashRenderer& renderer_;
   const ImageLoss& loss_;
+  const ValidationViews* validation_;
   std::vector<std::string> names_;
   torch::Tensor wplus_;               // [B,L,w] leaf
   std::vector<torch::Tensor> noise_;  // [B,1,r,r] leaves

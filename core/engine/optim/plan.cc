@@ -15,6 +15,9 @@ namespace {
 constexpr double kBlackLeak = 0.01;
 constexpr char kWinner[] = "winner";
 constexpr char kPrevious[] = "previous";
+// Fewer fitted views than this after the validation split: the latent fit
+// keeps them all and stops on its training loss.
+constexpr int kMinViewsLeftToFit = 3;
 
 // How each init mode chooses its starts: the builders side by side. The
 // numbers (steps, rates, optimiser) come from the options, which start from
@@ -76,6 +79,27 @@ StopRule MainStop(const ReconstructOptions& o) {
   return s;
 }
 
+// The adaptive latent fit `main` stops on validation views when the
+// capture has enough to spare one; trials fit the same views.
+void SplitValidation(const ReconstructOptions& o, const PlanFacts& f,
+                     PlanStage& main, std::vector<std::string>& notes) {
+  if (!main.stop.adaptive || o.validation_views <= 0) return;
+  if (f.photos - o.validation_views < kMinViewsLeftToFit) {
+    notes.push_back(std::to_string(f.photos) +
+                    " fitted views are too few to spare " +
+                    std::to_string(o.validation_views) +
+                    " for validation: the latent fit stops on its loss");
+    return;
+  }
+  main.stop.validation_views = o.validation_views;
+  main.stop.patience = o.validation_patience;
+  if (o.noise_lr_scale <= 0) main.noise_lr_scale = kValidatedNoiseLrScale;
+  notes.push_back("the latent fit stops on the last " +
+                  std::to_string(o.validation_views) + " of " +
+                  std::to_string(f.photos) +
+                  " fitted views, which it does not fit; refinement fits all");
+}
+
 PlanStage LatentStage(const ReconstructOptions& o, const PlanFacts& f,
                       StageKind kind, std::vector<std::string> starts) {
   PlanStage s;
@@ -99,7 +123,7 @@ PlanStage LatentStage(const ReconstructOptions& o, const PlanFacts& f,
     s.lr_decay = o.lr_decay;
     s.lr_final = o.lr_final;
     s.warmup_steps = o.warmup_steps;
-    s.noise_lr_scale = o.noise_lr_scale;
+    s.noise_lr_scale = o.noise_lr_scale > 0 ? o.noise_lr_scale : 1;
   }
   return s;
 }
@@ -176,8 +200,15 @@ const char* WinnerName(TrialWinner w) {
 }
 
 std::string StopText(const StopRule& s) {
-  char buf[160];
-  if (s.adaptive)
+  char buf[200];
+  if (s.adaptive && s.validation_views > 0)
+    std::snprintf(buf, sizeof(buf),
+                  "adaptive %d..%d steps (on %d validation view(s): no gain "
+                  "> %g for %g x the steps to the last, at least %d; best "
+                  "returned; planned %d)",
+                  s.min_steps, s.max_steps, s.validation_views, s.rel_tolerance,
+                  s.patience, s.window, s.expected_steps);
+  else if (s.adaptive)
     std::snprintf(buf, sizeof(buf),
                   "adaptive %d..%d steps (stalls < %g over %d same-phase "
                   "steps; planned %d)",
@@ -293,6 +324,7 @@ StatusOr<ReconstructionPlan> BuildPlan(const ReconstructOptions& o,
       plan.stages.push_back(
           LatentStage(o, f, StageKind::kMainFit, sel->main_starts));
     }
+    SplitValidation(o, f, plan.stages.back(), plan.notes);
     if (!plan.stages.back().loss.vgg)
       plan.notes.push_back(
           f.has_vgg ? "VGG weight 0: MSE only"
@@ -341,7 +373,9 @@ std::string ReconstructionPlan::ToJson() const {
     if (s.stop.adaptive)
       stop.Add("min_steps", s.stop.min_steps)
           .Add("rel_tolerance", s.stop.rel_tolerance)
-          .Add("window", s.stop.window);
+          .Add("window", s.stop.window)
+          .Add("validation_views", s.stop.validation_views)
+          .Add("patience", s.stop.patience);
     loss.Add("terms", LossText(s.loss))
         .Add("vgg_weight", s.loss.vgg_weight)
         .Add("vgg_views", s.loss.vgg_views);

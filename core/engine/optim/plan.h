@@ -48,7 +48,11 @@ struct StopRule {
   bool adaptive = false;
   int min_steps = 0;
   double rel_tolerance = 0;
-  int window = 0;          // same-phase steps compared (fit_stop.h)
+  int window = 0;  // same-phase steps compared (fit_stop.h)
+  // Stop on views split off the fitted ones, with this patience
+  // (ValidationStop); 0 = on the training loss.
+  int validation_views = 0;
+  double patience = 0;
   int expected_steps = 0;  // planned for ETAs and admission
 };
 

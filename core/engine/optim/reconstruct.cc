@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 
 #include "core/engine/catch_all.h"
 #include "core/engine/device.h"
@@ -14,6 +15,7 @@
 #include "core/engine/optim/latent_problem.h"
 #include "core/engine/optim/pixel_maps.h"
 #include "core/engine/optim/starts.h"
+#include "core/engine/optim/validation_views.h"
 #include "core/engine/svbrdf_maps.h"
 
 namespace mg {
@@ -48,6 +50,8 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
   s.min_iterations = st.stop.min_steps;
   s.rel_tolerance = st.stop.rel_tolerance;
   s.window = st.stop.window;
+  s.stop_on_validation = st.stop.validation_views > 0;
+  s.patience = st.stop.patience;
   s.lr = st.lr;
   s.lr_decay = st.lr_decay;
   s.lr_final = st.lr_final;
@@ -168,6 +172,7 @@ StatusOr<torch::Tensor> FitPixels(Job& job, const PlanStage& st,
 
 void KeepMainOutcome(Job& job, const FitOutcome& out, size_t best) {
   job.result.iterations = out.iterations;
+  job.result.best_iteration = out.best_iteration;
   job.result.final_mse = out.mse[best];
   job.result.final_vgg = out.vgg[best];
   job.result.final_total = out.total[best];
@@ -189,10 +194,12 @@ Status RunPixelMain(Job& job, const PlanStage& st,
   return OkStatus();
 }
 
-// The latent fit's shared pieces: renderer and loss at the generator's size.
+// The latent fit's shared pieces at the generator's size: renderer and
+// loss of the views it fits, and the views its main fit stops on.
 struct LatentScene {
   FlashRenderer renderer;
   ImageLoss loss;
+  std::unique_ptr<ValidationViews> validation;  // null: none split off
 };
 
 StatusOr<LatentStart> StartNamed(const std::string& name, Job& job,
@@ -229,9 +236,10 @@ Status RunLatentStage(Job& job, const PlanStage& st, const Model& model,
                       LatentScene& scene) {
   MG_ASSIGN_OR_RETURN(std::vector<LatentStart> starts,
                       StartsFor(st, job, model));
-  LatentProblem problem(*model.generator, scene.renderer, scene.loss, starts,
-                        scene.renderer.light_power(),
-                        job.options.optimize_light);
+  LatentProblem problem(
+      *model.generator, scene.renderer, scene.loss, starts,
+      scene.renderer.light_power(), job.options.optimize_light,
+      st.kind == StageKind::kMainFit ? scene.validation.get() : nullptr);
   FitSettings s = SettingsFor(job, st);
   s.start = problem.start_names();
   MG_ASSIGN_OR_RETURN(FitOutcome out, RunFit(problem.problem(), s, job.ctx));
@@ -321,6 +329,7 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
   s.Add("method", MethodName(job.options.method))
       .Add("start", r.start)
       .Add("iterations", r.iterations)
+      .Add("best_iteration", r.best_iteration)
       .Add("trial_iterations", r.trial_iterations)
       .Add("seconds", r.seconds)
       .Raw("losses", losses.str())
@@ -352,6 +361,37 @@ std::string Summary(const Job& job, const Model* model, double heldout_rmse) {
   s.Raw("plan", job.plan.ToJson());
   s.Raw("options", job.options.ToJson());
   return s.str();
+}
+
+// The latent stages' scene: the last validation_views of the fitted views
+// (the latent main fit's stop rule) are split off the views it fits.
+std::unique_ptr<LatentScene> LatentSceneFor(const Job& job, const Model& model,
+                                            const torch::Tensor& targets) {
+  const ReconstructionPlan& plan = job.plan;
+  const PlanStage& first = plan.stages[0];
+  int validation = 0;
+  for (const auto& st : plan.stages)
+    if (st.variables == WorkKind::kLatent && st.kind == StageKind::kMainFit)
+      validation = st.stop.validation_views;
+  const int64_t n = targets.size(0), fitted = n - validation;
+  std::vector<int64_t> fit_idx, val_idx;
+  for (int64_t i = 0; i < n; ++i) (i < fitted ? fit_idx : val_idx).push_back(i);
+  ImageLossOptions lo;
+  lo.vgg_weight = first.loss.vgg_weight;
+  lo.weights_wplus = job.options.vgg_layer_weights_w;
+  lo.weights_noise = job.options.vgg_layer_weights_n;
+  lo.black_leak = first.loss.black_leak;
+  lo.vgg_views = first.loss.vgg_views;
+  const int64_t res = targets.size(-1);
+  auto scene = std::make_unique<LatentScene>(
+      LatentScene{FlashRenderer(job.lighting.Select(fit_idx), res, job.opts),
+                  ImageLoss(targets.narrow(0, 0, fitted),
+                            first.loss.vgg ? model.vgg : nullptr, lo),
+                  nullptr});
+  if (validation > 0)
+    scene->validation = std::make_unique<ValidationViews>(
+        job.lighting.Select(val_idx), targets.narrow(0, fitted, validation));
+  return scene;
 }
 
 StatusOr<ReconstructResult> ReconstructUnguarded(
@@ -410,18 +450,8 @@ StatusOr<ReconstructResult> ReconstructUnguarded(
   const auto targets =
       ResampleImages(fit.images.to(torch::kFloat32), res, plan.target_filter);
   std::unique_ptr<LatentScene> scene;
-  if (plan.method == Method::kMaterialGan) {
-    ImageLossOptions lo;
-    const PlanStage& main = plan.stages[0];
-    lo.vgg_weight = main.loss.vgg_weight;
-    lo.weights_wplus = options.vgg_layer_weights_w;
-    lo.weights_noise = options.vgg_layer_weights_n;
-    lo.black_leak = main.loss.black_leak;
-    lo.vgg_views = main.loss.vgg_views;
-    scene.reset(new LatentScene{
-        FlashRenderer(job.lighting, res, opts),
-        ImageLoss(targets, main.loss.vgg ? model->vgg : nullptr, lo)});
-  }
+  if (plan.method == Method::kMaterialGan)
+    scene = LatentSceneFor(job, *model, targets);
   for (size_t i = 0; i < plan.stages.size(); ++i) {
     const PlanStage& st = plan.stages[i];
     Replan(job, i);
@@ -540,6 +570,8 @@ std::string ReconstructOptions::ToJson() const {
       .Add("optimize_light", optimize_light)
       .Add("grad_clip", grad_clip)
       .Add("holdout", holdout)
+      .Add("validation_views", validation_views)
+      .Add("validation_patience", validation_patience)
       .Add("seed", static_cast<int64_t>(seed))
       .Add("public_mode", public_mode)
       .Add("device", device.str())

@@ -40,20 +40,27 @@ struct ReconstructOptions {
   int max_iterations = kAdaptiveDefaults.max_iterations;
   double rel_tolerance = kAdaptiveDefaults.rel_tolerance;
   int window = kAdaptiveDefaults.window;  // same-phase steps
+  // Adaptive latent fits stop on this many of the fitted views, scored and
+  // not fitted until refinement (fit_stop.h ValidationStop), when enough
+  // views remain to fit; 0 = stop on the training loss's stall.
+  int validation_views = kAdaptiveDefaults.validation_views;
+  double validation_patience = kAdaptiveDefaults.validation_patience;
   int expected_iterations = kAdaptiveDefaults.expected_iterations;
   double time_budget_s = 0;  // 0 = none
   double lr = kAdaptiveDefaults.lr;
   // Persistent Adam's momentum decay in the latent stages (trials and main
   // fit); per-pixel stages keep torch's 0.9.
   double adam_beta1 = kAdaptiveDefaults.adam_beta1;
-  // The main latent fit's rate over its planned (max) steps, measured as
-  // levers and not adopted (docs/benchmarks.md, "Choosing the default");
-  // trials and per-pixel stages keep a constant rate.
+  // The main latent fit's rate over its planned (max) steps: decay and
+  // warm-up measured as levers and not adopted (docs/benchmarks.md,
+  // "Choosing the default"); trials and per-pixel stages keep a constant
+  // rate. The noise group's rate relative to lr; 0: kValidatedNoiseLrScale
+  // when the fit stops on validation views, else 1 (defaults.h).
   LrDecay lr_decay = LrDecay::kConstant;
   double lr_final = 1;  // cosine: lr's fraction at the last planned step
   int warmup_steps = 0;
-  double noise_lr_scale = 1;  // noise group's rate relative to lr
-  double vgg_weight = 0.1;    // lambda; VGG term dropped without weights
+  double noise_lr_scale = kAdaptiveDefaults.noise_lr_scale;
+  double vgg_weight = 0.1;  // lambda; VGG term dropped without weights
   std::vector<double> vgg_layer_weights_w = {1 / 14., 1 / 14., 4 / 14.,
                                              8 / 14.};
   std::vector<double> vgg_layer_weights_n = {8 / 19., 8 / 19., 2 / 19.,
@@ -111,6 +118,7 @@ struct ReconstructResult {
   ReconstructionPlan plan;    // what ran (its stages, in order)
   std::string start;          // chosen initialisation
   int iterations = 0;         // main-run steps of the chosen start
+  int best_iteration = 0;     // the main-run step returned; 0 = the last
   int trial_iterations = 0;
   double seconds = 0;
   double final_mse = 0, final_vgg = 0, final_total = 0;
