@@ -22,7 +22,6 @@ ReconstructOptions PublicOptions() {
   o.trial_iterations = kPublicDefaults.trial_iterations;
   o.refine_iterations = kPublicDefaults.refine_iterations;
   o.refine_lr = kPublicDefaults.refine_lr;
-  o.noise_lr_scale = kPublicDefaults.noise_lr_scale;
   o.public_mode = true;
   return o;
 }
@@ -49,6 +48,10 @@ void ScaleIterations(ReconstructOptions& o, double scale) {
   o.min_iterations = Scaled(o.min_iterations, scale);
   o.max_iterations = Scaled(o.max_iterations, scale);
   o.window = Scaled(o.window, scale);
+  o.validation_min_iterations = Scaled(o.validation_min_iterations, scale);
+  o.validation_least_patience = Scaled(o.validation_least_patience, scale);
+  o.validation_expected_iterations =
+      Scaled(o.validation_expected_iterations, scale);
   if (o.warmup_steps > 0) o.warmup_steps = Scaled(o.warmup_steps, scale);
   o.trial_iterations = Scaled(o.trial_iterations, scale);
   o.refine_iterations = Scaled(o.refine_iterations, scale);
@@ -100,8 +103,8 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
         "schedule=alternate|joint|sequential, decay=constant|cosine, "
         "phase-steps=N, lr=X, beta1=X (below 1), lr-final=X, warmup=N, "
         "noise-lr=X, trials=N, "
-        "min=N, max=N, window=N, tol=X, val=N, patience=X, vgg-views=N or "
-        "polish=0|1");
+        "min=N, max=N, window=N, tol=X, val=N, val-min=N, val-tol=X, "
+        "patience=X, val-window=N, vgg-views=N or polish=0|1");
   };
   if (key == "schedule") {
     if (value == "alternate") {
@@ -153,8 +156,14 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     o.rel_tolerance = x;
   } else if (key == "val") {
     o.validation_views = n;
+  } else if (key == "val-min") {
+    o.validation_min_iterations = n;
+  } else if (key == "val-tol") {
+    o.validation_tolerance = x;
   } else if (key == "patience") {
     o.validation_patience = x;
+  } else if (key == "val-window") {
+    o.validation_least_patience = n;
   } else if (key == "phase-steps") {
     o.phase_steps = n;
   } else if (key == "vgg-views") {

@@ -3,7 +3,9 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cstdio>
 #include <fstream>
+#include <memory>
 
 #include "bench/mgbench/metrics.h"
 #include "core/engine/flash_renderer.h"
@@ -81,7 +83,8 @@ ViewErrors ViewEvaluator::Evaluate(const torch::Tensor& maps) {
 }
 
 RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
-                   const Model* model, int snapshot_every, int threads) {
+                   const Model* model, int snapshot_every, int threads,
+                   const PointSink& on_point) {
   SetEngineThreads(threads);
   RunRecord rec;
   rec.config = config.name;
@@ -104,12 +107,13 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
                    const std::string& stage) {
     const auto e0 = Clock::now();
     CurvePoint p;
+    p.seconds = Since(t0) - eval_s;
     p.iteration = iteration;
     p.stage = stage;
     p.errors = evaluator.Evaluate(maps);
-    eval_s += Since(e0);
-    p.seconds = Since(t0) - eval_s;
     rec.points.push_back(p);
+    if (on_point) on_point(rec);
+    eval_s += Since(e0);
   };
   StepCounter counter;
   const Model* m = o.method == Method::kPerPixel ? nullptr : model;
@@ -136,6 +140,20 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
   rec.points.push_back(last);
   if (scene.truth.defined()) rec.map_rmse = MapRmse(result->maps, scene.truth);
   return rec;
+}
+
+PointSink PeriodicWriter(const std::string& path,
+                         const std::vector<RunRecord>& done, double period_s) {
+  auto last = std::make_shared<Clock::time_point>(Clock::now());
+  return [path, &done, period_s, last](const RunRecord& partial) {
+    if (Since(*last) < period_s) return;
+    *last = Clock::now();
+    std::vector<RunRecord> runs = done;
+    runs.push_back(partial);
+    runs.back().status = "running";
+    if (!WriteFile(path, RunsToJson(runs)).ok())
+      std::fprintf(stderr, "mgbench: cannot write %s\n", path.c_str());
+  };
 }
 
 Status WriteFile(const std::string& path, const std::string& text) {

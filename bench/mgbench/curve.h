@@ -4,6 +4,7 @@
 // run's clock, from which the evaluation's own time is subtracted.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -57,10 +58,21 @@ struct RunRecord {
   torch::Tensor maps;  // the maps the job returned, on the CPU
 };
 
+// Called with the run so far after each of its points (in the time the
+// run's seconds exclude).
+using PointSink = std::function<void(const RunRecord& partial)>;
+
 // Runs `config` (iterations already scaled) on `scene`. `model` may be null
 // for per-pixel configs.
 RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
-                   const Model* model, int snapshot_every, int threads);
+                   const Model* model, int snapshot_every, int threads,
+                   const PointSink& on_point = nullptr);
+
+// A PointSink that rewrites `path` with `done` and the partial run at most
+// every `period_s` seconds, so a run of hours leaves its curve as it goes.
+PointSink PeriodicWriter(const std::string& path,
+                         const std::vector<RunRecord>& done,
+                         double period_s = 10);
 
 // bench.json: a top-level array of runs with config, scene and points.
 std::string RunsToJson(const std::vector<RunRecord>& runs);

@@ -187,7 +187,22 @@ Status RunDeviceJobs(const DeviceJobSettings& s, const std::string& out_dir) {
   std::string default_job = "null";
   for (const BenchConfig& c : configs) {
     ResetDevicePeak(s.device);
-    runs.push_back(RunCurve(scene, c, &model, s.snapshot_every, s.threads));
+    // The partial run is written as it goes, at most every 10 s.
+    auto last = Clock::now();
+    const PointSink partial = [&](const RunRecord& r) {
+      if (Since(last) < 10) return;
+      last = Clock::now();
+      std::vector<RunRecord> so_far = runs;
+      so_far.push_back(r);
+      so_far.back().status = "running";
+      std::vector<std::string> mem = memory;
+      mem.push_back(MemoryJson(s.device));
+      if (!WriteDeviceJobs(s, scene, note, default_job, so_far, mem, out_dir)
+               .ok())
+        std::fprintf(stderr, "mgbench: cannot write device_jobs.json\n");
+    };
+    runs.push_back(
+        RunCurve(scene, c, &model, s.snapshot_every, s.threads, partial));
     memory.push_back(MemoryJson(s.device));
     const RunRecord& r = runs.back();
     std::printf("%-10s %6d steps %8.2f s %7.1f ms/step heldout %.4f %s\n",

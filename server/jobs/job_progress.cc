@@ -106,8 +106,14 @@ void JobProgress::OnProgress(const ProgressEvent& e) {
   for (size_t i = 0; i + 1 < timeline_.size(); ++i)
     at.before += timeline_[i].seconds;
   const std::optional<double> learned = eta_->EstimateRemaining(options_, at);
-  const double eta = learned ? *learned : e.eta_seconds;
-  if (eta > 0 || learned) live_->set_eta_seconds(eta);
+  double eta = learned ? *learned : e.eta_seconds;
+  if (eta > 0 || learned) {
+    live_->set_eta_seconds(eta);
+  } else if (live_->eta_seconds() >= 0) {
+    // A server-side stage (decode, write) of a configuration never run
+    // carries no estimate of its own: the latest one stands, not 0.
+    eta = live_->eta_seconds();
+  }
 
   pb::JobProgress where;
   where.set_stage(e.stage);

@@ -38,18 +38,33 @@ using Strings = std::vector<std::string>;
 TEST(Plan, TheDefaultLatentFitStopsOnAValidationViewWhenItCanSpareOne) {
   const auto p = Plan(ReconstructOptions{}, Facts());
   const StopRule& main = p.stages[1].stop;
-  EXPECT_EQ(main.validation_views, kAdaptiveDefaults.validation_views);
+  EXPECT_EQ(main.validation_views, kValidationStop.views);
   EXPECT_GT(main.validation_views, 0);
-  EXPECT_DOUBLE_EQ(main.patience, kAdaptiveDefaults.validation_patience);
+  EXPECT_DOUBLE_EQ(main.patience, kValidationStop.patience);
+  EXPECT_EQ(main.min_steps, kValidationStop.min_steps);
+  EXPECT_EQ(main.window, kValidationStop.least_patience);
+  EXPECT_DOUBLE_EQ(main.rel_tolerance, kValidationStop.rel_tolerance);
+  EXPECT_EQ(main.expected_steps, kValidationStop.expected_steps);
   EXPECT_EQ(p.stages[0].stop.validation_views, 0);  // trials: fixed steps
   // Its best iterate makes the faster noise rate safe; without it, 1x.
-  EXPECT_EQ(p.stages[1].noise_lr_scale, kValidatedNoiseLrScale);
+  EXPECT_EQ(p.stages[1].noise_lr_scale, kValidationStop.noise_lr_scale);
   EXPECT_NE(p.ToText().find("validation view"), std::string::npos);
   // Three fitted views cannot spare one: the loss rule, and a note says so.
   PlanFacts few = Facts();
   few.photos = 3;
   const auto q = Plan(ReconstructOptions{}, few);
   EXPECT_EQ(q.stages[1].stop.validation_views, 0);
+  // ... with the training-loss rule's own numbers, as the per-pixel fit.
+  EXPECT_EQ(q.stages[1].stop.min_steps, kAdaptiveDefaults.min_iterations);
+  EXPECT_EQ(q.stages[1].stop.window, kAdaptiveDefaults.window);
+  EXPECT_EQ(q.stages[1].stop.expected_steps,
+            kAdaptiveDefaults.expected_iterations);
+  ReconstructOptions pixels;
+  pixels.method = Method::kPerPixel;
+  const StopRule pixel_stop = Plan(pixels, Facts()).stages[0].stop;
+  EXPECT_EQ(pixel_stop.validation_views, 0);
+  EXPECT_EQ(pixel_stop.min_steps, kAdaptiveDefaults.min_iterations);
+  EXPECT_DOUBLE_EQ(pixel_stop.rel_tolerance, kAdaptiveDefaults.rel_tolerance);
   bool noted = false;
   for (const auto& n : q.notes)
     noted = noted || n.find("too few to spare") != std::string::npos;
@@ -145,7 +160,8 @@ TEST(Plan, WithoutHighlightsTheAdaptivePlanHasNoTrialsAndItsWorkCountsNone) {
   EXPECT_EQ(Names(without), (Strings{"optimise@256"}));
   EXPECT_EQ(without.stages[0].starts, (Strings{"mean"}));
   ASSERT_FALSE(without.notes.empty());
-  const double main = kAdaptiveDefaults.expected_iterations;
+  // Seven views spare one for validation: its rule's planned steps.
+  const double main = kValidationStop.expected_steps;
   const auto w = PlanWork(without);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_DOUBLE_EQ(w[0].units, main);

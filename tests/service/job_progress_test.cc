@@ -64,6 +64,26 @@ TEST(JobProgress, OnlyEngineWarningsAreWarnings) {
   EXPECT_EQ(events[1].stage(), "done");
 }
 
+// On a fresh server the decode and write stages have no estimate of their
+// own: their events carry the run's latest estimate, not "0 s left".
+TEST(JobProgress, AStageWithoutAnEstimateKeepsTheLatestOne) {
+  EventHub hub;
+  ServiceMetrics metrics("test");
+  EtaEstimator eta;
+  LiveProgress live;
+  live.set_eta_seconds(7.5);  // the scheduler's estimate at the run's start
+  JobProgress progress("j", Options(), &hub, &metrics, &eta, &live);
+  ProgressEvent decode;
+  decode.kind = ProgressKind::kStage;
+  decode.stage = "decode";
+  progress.OnProgress(decode);
+  const std::vector<pb::JobEvent> events = Drain(hub);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].stage(), "decode");
+  EXPECT_DOUBLE_EQ(events[0].eta_seconds(), 7.5);
+  EXPECT_DOUBLE_EQ(live.eta_seconds(), 7.5);
+}
+
 TEST(JobProgress, LiveProgressFollowsTheSteps) {
   EventHub hub;
   ServiceMetrics metrics("test");

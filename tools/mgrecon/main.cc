@@ -120,7 +120,6 @@ int main(int argc, char** argv) {
     o.trial_iterations = mg::kPublicDefaults.trial_iterations;
     o.refine_iterations = mg::kPublicDefaults.refine_iterations;
     o.refine_lr = mg::kPublicDefaults.refine_lr;
-    o.noise_lr_scale = mg::kPublicDefaults.noise_lr_scale;
     if (o.method == mg::Method::kMaterialGan) o.init = mg::InitMode::kPublic;
     if (iterations <= 0) iterations = mg::kPublicDefaults.iterations;
   }

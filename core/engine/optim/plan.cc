@@ -91,9 +91,16 @@ void SplitValidation(const ReconstructOptions& o, const PlanFacts& f,
                     " for validation: the latent fit stops on its loss");
     return;
   }
-  main.stop.validation_views = o.validation_views;
-  main.stop.patience = o.validation_patience;
-  if (o.noise_lr_scale <= 0) main.noise_lr_scale = kValidatedNoiseLrScale;
+  StopRule& stop = main.stop;
+  stop.validation_views = o.validation_views;
+  stop.min_steps = std::min(o.validation_min_iterations, stop.max_steps);
+  stop.rel_tolerance = o.validation_tolerance;
+  stop.patience = o.validation_patience;
+  stop.window = o.validation_least_patience;
+  stop.expected_steps = std::clamp(o.validation_expected_iterations,
+                                   stop.min_steps, stop.max_steps);
+  if (o.noise_lr_scale <= 0)
+    main.noise_lr_scale = kValidationStop.noise_lr_scale;
   notes.push_back("the latent fit stops on the last " +
                   std::to_string(o.validation_views) + " of " +
                   std::to_string(f.photos) +

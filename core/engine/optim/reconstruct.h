@@ -41,10 +41,15 @@ struct ReconstructOptions {
   double rel_tolerance = kAdaptiveDefaults.rel_tolerance;
   int window = kAdaptiveDefaults.window;  // same-phase steps
   // Adaptive latent fits stop on this many of the fitted views, scored and
-  // not fitted until refinement (fit_stop.h ValidationStop), when enough
-  // views remain to fit; 0 = stop on the training loss's stall.
-  int validation_views = kAdaptiveDefaults.validation_views;
-  double validation_patience = kAdaptiveDefaults.validation_patience;
+  // not fitted until refinement, when enough views remain to fit; 0 = on
+  // the training loss as above. The rule's numbers: defaults.h
+  // kValidationStop (max_iterations caps it too).
+  int validation_views = kValidationStop.views;
+  int validation_min_iterations = kValidationStop.min_steps;
+  double validation_tolerance = kValidationStop.rel_tolerance;
+  double validation_patience = kValidationStop.patience;
+  int validation_least_patience = kValidationStop.least_patience;
+  int validation_expected_iterations = kValidationStop.expected_steps;
   int expected_iterations = kAdaptiveDefaults.expected_iterations;
   double time_budget_s = 0;  // 0 = none
   double lr = kAdaptiveDefaults.lr;
@@ -54,12 +59,12 @@ struct ReconstructOptions {
   // The main latent fit's rate over its planned (max) steps: decay and
   // warm-up measured as levers and not adopted (docs/benchmarks.md,
   // "Choosing the default"); trials and per-pixel stages keep a constant
-  // rate. The noise group's rate relative to lr; 0: kValidatedNoiseLrScale
-  // when the fit stops on validation views, else 1 (defaults.h).
+  // rate. The noise group's rate relative to lr; 0: kValidationStop's when
+  // the fit stops on validation views, else 1.
   LrDecay lr_decay = LrDecay::kConstant;
   double lr_final = 1;  // cosine: lr's fraction at the last planned step
   int warmup_steps = 0;
-  double noise_lr_scale = kAdaptiveDefaults.noise_lr_scale;
+  double noise_lr_scale = 0;
   double vgg_weight = 0.1;  // lambda; VGG term dropped without weights
   std::vector<double> vgg_layer_weights_w = {1 / 14., 1 / 14., 4 / 14.,
                                              8 / 14.};
