@@ -142,17 +142,17 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
   return rec;
 }
 
-PointSink PeriodicWriter(const std::string& path,
-                         const std::vector<RunRecord>& done, double period_s) {
+PointSink PeriodicWriter(const std::vector<RunRecord>& done, RunsWriter write,
+                         double period_s) {
   auto last = std::make_shared<Clock::time_point>(Clock::now());
-  return [path, &done, period_s, last](const RunRecord& partial) {
+  return [&done, write, period_s, last](const RunRecord& partial) {
     if (Since(*last) < period_s) return;
     *last = Clock::now();
     std::vector<RunRecord> runs = done;
     runs.push_back(partial);
     runs.back().status = "running";
-    if (!WriteFile(path, RunsToJson(runs)).ok())
-      std::fprintf(stderr, "mgbench: cannot write %s\n", path.c_str());
+    if (Status s = write(runs); !s.ok())
+      std::fprintf(stderr, "mgbench: %s\n", s.ToString().c_str());
   };
 }
 

@@ -68,10 +68,11 @@ RunRecord RunCurve(const Scene& scene, const BenchConfig& config,
                    const Model* model, int snapshot_every, int threads,
                    const PointSink& on_point = nullptr);
 
-// A PointSink that rewrites `path` with `done` and the partial run at most
-// every `period_s` seconds, so a run of hours leaves its curve as it goes.
-PointSink PeriodicWriter(const std::string& path,
-                         const std::vector<RunRecord>& done,
+// A PointSink that calls `write` with `done` and the partial run (status
+// "running") at most every `period_s` seconds, so a run of hours leaves
+// its curve as it goes.
+using RunsWriter = std::function<Status(const std::vector<RunRecord>& runs)>;
+PointSink PeriodicWriter(const std::vector<RunRecord>& done, RunsWriter write,
                          double period_s = 10);
 
 // bench.json: a top-level array of runs with config, scene and points.

@@ -18,9 +18,6 @@
 #include "core/engine/optim/reconstruct.h"
 #include "core/engine/studio_environment.h"
 #include "core/engine/threads.h"
-#ifdef MG_BENCH_IO
-#include "core/io/capture_io.h"
-#endif
 
 namespace mg::bench {
 
@@ -98,8 +95,7 @@ StatusOr<Scene> SceneFor(const Model& model, const DeviceJobSettings& s) {
   if (s.scene == "manifold-1") return FullSizeScene(model, s);
   if (s.scene == "cards-blue") {
 #ifdef MG_BENCH_IO
-    MG_ASSIGN_OR_RETURN(Capture c, LoadCapture(s.cards_dir));
-    return CaptureScene(s.cards_dir, c.resolution());
+    return CaptureScene(s.cards_dir, 0);
 #else
     return FailedPreconditionError(
         "cards-blue needs image I/O: this mgbench was built with "
@@ -187,20 +183,14 @@ Status RunDeviceJobs(const DeviceJobSettings& s, const std::string& out_dir) {
   std::string default_job = "null";
   for (const BenchConfig& c : configs) {
     ResetDevicePeak(s.device);
-    // The partial run is written as it goes, at most every 10 s.
-    auto last = Clock::now();
-    const PointSink partial = [&](const RunRecord& r) {
-      if (Since(last) < 10) return;
-      last = Clock::now();
-      std::vector<RunRecord> so_far = runs;
-      so_far.push_back(r);
-      so_far.back().status = "running";
-      std::vector<std::string> mem = memory;
-      mem.push_back(MemoryJson(s.device));
-      if (!WriteDeviceJobs(s, scene, note, default_job, so_far, mem, out_dir)
-               .ok())
-        std::fprintf(stderr, "mgbench: cannot write device_jobs.json\n");
-    };
+    // The partial run is written as it goes.
+    const PointSink partial =
+        PeriodicWriter(runs, [&](const std::vector<RunRecord>& so_far) {
+          std::vector<std::string> mem = memory;
+          mem.push_back(MemoryJson(s.device));
+          return WriteDeviceJobs(s, scene, note, default_job, so_far, mem,
+                                 out_dir);
+        });
     runs.push_back(
         RunCurve(scene, c, &model, s.snapshot_every, s.threads, partial));
     memory.push_back(MemoryJson(s.device));

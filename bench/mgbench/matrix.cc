@@ -117,8 +117,11 @@ Status RunMatrix(const MatrixSettings& s, const std::string& out_dir) {
   for (const auto& scene : scenes) {
     for (auto config : configs) {
       ScaleIterations(config.options, s.scale);
-      RunRecord r = RunCurve(scene, config, &model, s.snapshot_every, s.threads,
-                             PeriodicWriter(out_dir + "/bench.json", runs));
+      RunRecord r = RunCurve(
+          scene, config, &model, s.snapshot_every, s.threads,
+          PeriodicWriter(runs, [&](const std::vector<RunRecord>& so_far) {
+            return WriteFile(out_dir + "/bench.json", RunsToJson(so_far));
+          }));
       std::printf("%-18s %-12s %8.2f %6d %9.4f %9.4f %9.4f %s%s\n",
                   r.config.c_str(), r.scene.c_str(), r.seconds, r.steps,
                   r.final_errors.input_rmse, r.final_errors.heldout_rmse,

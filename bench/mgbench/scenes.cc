@@ -163,7 +163,7 @@ StatusOr<Scene> CaptureScene(const std::string& dir, int64_t res) {
   Scene s;
   s.name = "cards-blue";
   s.kind = "capture";
-  c.images = ResampleImages(c.images, res);
+  if (res > 0) c.images = ResampleImages(c.images, res);
   s.capture = std::move(c);
   return s;
 }

@@ -44,7 +44,8 @@ StatusOr<torch::Tensor> ProceduralMaps(const std::string& kind, int64_t res,
                                        uint64_t seed);
 
 #ifdef MG_BENCH_IO
-// The registered cards-blue capture (photos at `res`), last 2 held out.
+// The registered cards-blue capture (photos at `res`; 0: their own size),
+// last 2 held out.
 StatusOr<Scene> CaptureScene(const std::string& dir, int64_t res);
 #endif
 
