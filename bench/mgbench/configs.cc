@@ -104,7 +104,8 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
         "phase-steps=N, lr=X, beta1=X (below 1), lr-final=X, warmup=N, "
         "noise-lr=X, trials=N, "
         "min=N, max=N, window=N, tol=X, val=N, val-min=N, val-tol=X, "
-        "patience=X, val-window=N, vgg-views=N or polish=0|1");
+        "patience=X, val-window=N, halvings=N, halving-window=N, last=0|1, "
+        "vgg-views=N or polish=0|1");
   };
   if (key == "schedule") {
     if (value == "alternate") {
@@ -164,6 +165,13 @@ Status ApplyModifier(const std::string& modifier, ReconstructOptions& o) {
     o.validation_patience = x;
   } else if (key == "val-window") {
     o.validation_least_patience = n;
+  } else if (key == "halvings") {
+    o.validation_halvings = n;
+  } else if (key == "halving-window") {
+    o.validation_halving_patience = n;
+  } else if (key == "last") {
+    if (n > 1) return bad();
+    o.validation_last_after_halvings = n == 1;
   } else if (key == "phase-steps") {
     o.phase_steps = n;
   } else if (key == "vgg-views") {

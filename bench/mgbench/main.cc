@@ -56,8 +56,9 @@ Options:
                      adaptive+lr=0.05+schedule=joint; keys: optimizer,
                      schedule, decay, phase-steps, lr, lr-final, warmup,
                      noise-lr, beta1, trials, min, max, window, tol, val,
-                     val-min, val-tol, patience, val-window, vgg-views,
-                     polish; min/window/tol: the training-loss stop)
+                     val-min, val-tol, patience, val-window, halvings,
+                     halving-window, last, vgg-views, polish;
+                     min/window/tol: the training-loss stop)
   --snapshot-every N steps between error points
   --device D         cpu, cuda or cuda:N (matrix jobs and throughput)
   --budget-s S       throughput: skip jobs that would not fit

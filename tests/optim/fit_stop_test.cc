@@ -120,6 +120,22 @@ TEST(ValidationStop, ARiseIsNoGainAndShortRunsWaitTheLeastPatience) {
   EXPECT_TRUE(v.Converged(7));  // 2 + max(5, ceil(0.5))
 }
 
+TEST(ValidationStop, ARestartWaitsFromItsStepWithItsOwnLeastPatience) {
+  ValidationStop v(0.01, 0.25, 30);
+  for (int i = 1; i <= 40; ++i) v.Add(i, 1.0 / i);
+  EXPECT_FALSE(v.Converged(69));
+  EXPECT_TRUE(v.Converged(70));  // 40 + max(30, ceil(0.25 x 40))
+  v.Restart(70, 5);
+  EXPECT_FALSE(v.Converged(74));
+  EXPECT_TRUE(v.Converged(75));  // 70 + max(5, 0)
+  // A gain is measured from the best so far, not from the restart's score.
+  EXPECT_TRUE(v.Add(76, 0.995 / 40));
+  EXPECT_TRUE(v.Converged(76));
+  EXPECT_TRUE(v.Add(77, 0.98 / 40));  // a real gain: waits again
+  EXPECT_FALSE(v.Converged(81));
+  EXPECT_TRUE(v.Converged(82));  // 77 + max(5, ceil(0.25 x (77 - 70)))
+}
+
 // Training loss x^2 falls all the way to 0; the validation score |x - 3|
 // is lowest at x = 3, which the fit passes on its way down from 10.
 struct OverfitsPastThree {
@@ -176,6 +192,68 @@ TEST(FitLoop, StopsOnTheValidationScoreAndReturnsItsBestIterate) {
         << read_every;
     EXPECT_NEAR(out->total[0], std::pow(p.x.item<double>(), 2), 1e-5);  // float
   }
+}
+
+// Training and validation loss |x - 3|: Adam's steps stay about lr long
+// whatever the slope, so at one rate x hops around 3 and the score stalls
+// near lr; only a smaller rate gets closer.
+struct HopsAroundThree {
+  torch::Tensor x = torch::full({1, 1}, 10.13).set_requires_grad(true);
+
+  FitProblem Problem() {
+    FitProblem p;
+    p.groups.push_back({"x", {x}, {Phase::kPixels}});
+    p.single_phase = Phase::kPixels;
+    p.evaluate = [this](Phase) {
+      auto l = (x - 3).abs().sum(1);
+      return LossTerms{l, torch::zeros_like(l), l, l.detach()};
+    };
+    return p;
+  }
+};
+
+struct HalvingRun {
+  double distance;  // |x - 3| returned
+  int steps, best_iteration;
+};
+
+HalvingRun RunHopsAroundThree(int halvings, bool last_after_halvings) {
+  HopsAroundThree p;
+  auto problem = p.Problem();
+  FitContext ctx;
+  FitSettings s = OnValidation(1);
+  s.lr = 0.5;
+  s.rel_tolerance = 0.01;
+  s.plateau_halvings = halvings;
+  s.halving_patience = 10;
+  s.last_after_halvings = last_after_halvings;
+  auto out = RunFit(problem, s, ctx);
+  EXPECT_TRUE(out.ok()) << out.status().ToString();
+  if (!out.ok()) return {};
+  return {std::abs(p.x.item<double>() - 3), out->iterations,
+          out->best_iteration};
+}
+
+TEST(FitLoop, HalvesTheRateFromItsBestIterateOnAPlateau) {
+  const HalvingRun fixed = RunHopsAroundThree(0, false);
+  const HalvingRun halved = RunHopsAroundThree(4, false);
+  EXPECT_GT(fixed.distance, 0.01);
+  // Four halvings: steps of lr / 16, each from the best point so far.
+  EXPECT_LT(halved.distance, 0.25 * fixed.distance);
+  EXPECT_GT(halved.steps, fixed.steps);
+  EXPECT_LT(halved.steps, 2000);  // it still stops
+  EXPECT_GT(halved.best_iteration, 0);
+}
+
+TEST(FitLoop, AfterAHalvingItCanEndAtItsLastIterate) {
+  const HalvingRun best = RunHopsAroundThree(1, false);
+  const HalvingRun last = RunHopsAroundThree(1, true);
+  EXPECT_EQ(last.steps, best.steps);  // the same run, another ending
+  EXPECT_GT(best.best_iteration, 0);
+  EXPECT_EQ(last.best_iteration, 0);
+  EXPECT_NE(last.distance, best.distance);
+  // Without a halving the flag changes nothing: the best iterate it is.
+  EXPECT_GT(RunHopsAroundThree(0, true).best_iteration, 0);
 }
 
 TEST(FitLoop, WithoutTheValidationRuleTheSameFitRunsOnItsLoss) {

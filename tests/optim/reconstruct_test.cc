@@ -132,6 +132,9 @@ TEST(Reconstruct, TheDefaultLatentFitScoresItsValidationViewWithoutFittingIt) {
   o.trial_iterations = 10;
   o.max_iterations = 300;
   o.refine_resolutions = {0};
+  // A halving restarts from the best iterate by this score, so the runs
+  // would part there; without it the score only decides where they stop.
+  o.validation_halvings = 0;
   auto a = Reconstruct(capture, &model, o, nullptr, nullptr);
   auto b = Reconstruct(changed, &model, o, nullptr, nullptr);
   ASSERT_TRUE(a.ok() && b.ok());

@@ -46,7 +46,17 @@ struct ValidationStopDefaults {
   double rel_tolerance;
   double patience;
   int least_patience;
-  int expected_steps;  // planned for ETAs (measured: 40-183, median 125)
+  // On its first plateau the fit goes back to its best iterate at half the
+  // rate, waits again with the shorter least patience, and returns its last
+  // iterate: a step of half the rate is half as noisy, and selecting the
+  // best of many noisy steps picked a worse one on normals (0.0812 against
+  // 0.0774 returned). Against no halving it cut the 24 targets' misses from
+  // 5 to 3 and the manifold scenes' error by 8-15 %; two or three halvings,
+  // least patience 5 or 20 missed as many or more.
+  int halvings;
+  int halving_patience;
+  bool last_after_halvings;
+  int expected_steps;  // planned for ETAs (measured: 80-193, median 160)
   // The noise group's rate relative to lr in such a fit. Of issue 23's 24
   // targets 10x missed 5, 5x 10, 3x 9, 2x 8 (metallic and normals ran to
   // the cap), 1x 13. Only with this stop: its best iterate bounds the
@@ -55,7 +65,7 @@ struct ValidationStopDefaults {
   double noise_lr_scale;
 };
 inline constexpr ValidationStopDefaults kValidationStop = {
-    1, 40, 0.01, 0.25, 30, 125, 10,
+    1, 40, 0.01, 0.25, 30, 1, 10, true, 160, 10,
 };
 
 // Persistent Adam at lr 0.1 with momentum decay 0.5: on eight quick-matrix

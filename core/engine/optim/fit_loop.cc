@@ -106,6 +106,7 @@ class FitRun {
   StatusOr<Verdict> Read();
   Status RollBack(const PendingStep& bad);
   Status Record();
+  void HalveFromBest();
 
   FitProblem& p_;
   const FitSettings& s_;
@@ -118,6 +119,8 @@ class FitRun {
   ValidationStop validation_;
   std::vector<torch::Tensor> best_;  // the best iterate by validation
   int best_iteration_ = 0;
+  int halvings_ = 0;  // plateau_halvings taken
+  int halve_at_ = 0;  // the step whose read found a plateau
   std::vector<PendingStep> pending_;
   std::vector<double> host_;  // pending_'s values as read, per step
   Clock::time_point saved_ = Clock::now();
@@ -217,6 +220,17 @@ Status FitRun::RollBack(const PendingStep& bad) {
   return OkStatus();
 }
 
+// On a plateau of the validation score: back to its best iterate, where
+// the rate was still making progress, at half the rate.
+void FitRun::HalveFromBest() {
+  RestoreVariables(p_, best_);
+  for (auto& a : adams_) a.set_lr(a.lr() * 0.5);
+  good_.Save(p_, adams_);
+  validation_.Restart(halve_at_, s_.halving_patience);
+  ++halvings_;
+  halve_at_ = 0;
+}
+
 // History, progress, checkpoint and stop test of the steps just read.
 Status FitRun::Record() {
   const size_t batch = start_names_.size();
@@ -245,8 +259,13 @@ Status FitRun::Record() {
         best_ = st.before;
         best_iteration_ = step.iteration;
       }
-      stalled_ = stalled_ || (step.iteration >= s_.min_iterations &&
-                              validation_.Converged(step.iteration));
+      if (!stalled_ && halve_at_ == 0 && step.iteration >= s_.min_iterations &&
+          validation_.Converged(step.iteration)) {
+        if (halvings_ < s_.plateau_halvings)
+          halve_at_ = step.iteration;
+        else
+          stalled_ = true;
+      }
     } else if (s_.adaptive) {
       stall_.Add(st.phase, total);
       stalled_ = stalled_ ||
@@ -255,6 +274,7 @@ Status FitRun::Record() {
   }
   const int done = pending_.back().index + 1;
   pending_.clear();
+  if (halve_at_ > 0) HalveFromBest();
   const double since =
       std::chrono::duration<double>(Clock::now() - saved_).count();
   if (s_.checkpoint_path.empty() || s_.checkpoint_every <= 0 ||
@@ -290,9 +310,10 @@ StatusOr<FitOutcome> FitRun::Run() {
       break;
     }
   }
-  if (!best_.empty()) RestoreVariables(p_, best_);
+  const bool keep_last = s_.last_after_halvings && halvings_ > 0;
+  if (!best_.empty() && !keep_last) RestoreVariables(p_, best_);
   FitOutcome out = EvaluateNow(p_, phase);
-  out.best_iteration = best_.empty() ? 0 : best_iteration_;
+  out.best_iteration = best_.empty() || keep_last ? 0 : best_iteration_;
   bool final_ok = true;
   for (double t : out.total) final_ok = final_ok && std::isfinite(t);
   if (!final_ok) {  // the last step went bad: keep the last good variables

@@ -68,7 +68,12 @@ struct FitSettings {
   // patience in steps.
   bool stop_on_validation = false;
   double patience = 0.25;  // x the steps up to the last gain
-  double deadline_s = 0;   // absolute job clock seconds; 0 = none
+  // Times the validated fit goes back to its best iterate at half the rate
+  // when its score stalls, before it stops.
+  int plateau_halvings = 0;
+  int halving_patience = 0;          // the least patience after a halving
+  bool last_after_halvings = false;  // ends at the last iterate, not the best
+  double deadline_s = 0;             // absolute job clock seconds; 0 = none
   double lr = 0.02;
   LrDecay lr_decay = LrDecay::kConstant;
   double lr_final = 1;        // cosine: lr's fraction at the last step

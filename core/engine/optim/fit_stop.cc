@@ -48,8 +48,15 @@ bool ValidationStop::Add(int iteration, double score) {
 bool ValidationStop::Converged(int iteration) const {
   if (gain_iteration_ == 0) return false;
   const int wait = std::max(
-      min_patience_, static_cast<int>(std::ceil(patience_ * gain_iteration_)));
+      min_patience_, static_cast<int>(std::ceil(
+                         patience_ * (gain_iteration_ - restart_iteration_))));
   return iteration >= gain_iteration_ + wait;
+}
+
+void ValidationStop::Restart(int iteration, int min_patience) {
+  min_patience_ = min_patience;
+  gain_ = best_;
+  gain_iteration_ = restart_iteration_ = iteration;
 }
 
 }  // namespace mg

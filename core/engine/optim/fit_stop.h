@@ -43,6 +43,10 @@ class ValidationStop {
   // true when it is the lowest so far.
   bool Add(int iteration, double score);
   bool Converged(int iteration) const;
+  // Waits again from `iteration` as if the fit started there (after the
+  // loop halved its rate), with `min_patience` steps of least patience;
+  // only gains below the best so far count.
+  void Restart(int iteration, int min_patience);
 
  private:
   double rel_tolerance_, patience_;
@@ -50,6 +54,7 @@ class ValidationStop {
   double best_ = std::numeric_limits<double>::infinity();
   double gain_ = std::numeric_limits<double>::infinity();  // at the last gain
   int gain_iteration_ = 0;
+  int restart_iteration_ = 0;
 };
 
 }  // namespace mg

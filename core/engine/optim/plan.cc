@@ -97,6 +97,9 @@ void SplitValidation(const ReconstructOptions& o, const PlanFacts& f,
   stop.rel_tolerance = o.validation_tolerance;
   stop.patience = o.validation_patience;
   stop.window = o.validation_least_patience;
+  stop.plateau_halvings = o.validation_halvings;
+  stop.halving_patience = o.validation_halving_patience;
+  stop.last_after_halvings = o.validation_last_after_halvings;
   stop.expected_steps = std::clamp(o.validation_expected_iterations,
                                    stop.min_steps, stop.max_steps);
   if (o.noise_lr_scale <= 0)

@@ -53,6 +53,9 @@ struct StopRule {
   // (ValidationStop); 0 = on the training loss.
   int validation_views = 0;
   double patience = 0;
+  int plateau_halvings = 0;  // FitSettings::plateau_halvings
+  int halving_patience = 0;
+  bool last_after_halvings = false;
   int expected_steps = 0;  // planned for ETAs and admission
 };
 

@@ -52,6 +52,9 @@ FitSettings SettingsFor(const Job& job, const PlanStage& st) {
   s.window = st.stop.window;
   s.stop_on_validation = st.stop.validation_views > 0;
   s.patience = st.stop.patience;
+  s.plateau_halvings = st.stop.plateau_halvings;
+  s.halving_patience = st.stop.halving_patience;
+  s.last_after_halvings = st.stop.last_after_halvings;
   s.lr = st.lr;
   s.lr_decay = st.lr_decay;
   s.lr_final = st.lr_final;
@@ -575,6 +578,9 @@ std::string ReconstructOptions::ToJson() const {
       .Add("validation_tolerance", validation_tolerance)
       .Add("validation_patience", validation_patience)
       .Add("validation_least_patience", validation_least_patience)
+      .Add("validation_halvings", validation_halvings)
+      .Add("validation_halving_patience", validation_halving_patience)
+      .Add("validation_last_after_halvings", validation_last_after_halvings)
       .Add("validation_expected_iterations", validation_expected_iterations)
       .Add("seed", static_cast<int64_t>(seed))
       .Add("public_mode", public_mode)

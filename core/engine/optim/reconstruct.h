@@ -49,6 +49,9 @@ struct ReconstructOptions {
   double validation_tolerance = kValidationStop.rel_tolerance;
   double validation_patience = kValidationStop.patience;
   int validation_least_patience = kValidationStop.least_patience;
+  int validation_halvings = kValidationStop.halvings;
+  int validation_halving_patience = kValidationStop.halving_patience;
+  bool validation_last_after_halvings = kValidationStop.last_after_halvings;
   int validation_expected_iterations = kValidationStop.expected_steps;
   int expected_iterations = kAdaptiveDefaults.expected_iterations;
   double time_budget_s = 0;  // 0 = none
