@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 namespace mg {
 namespace {
@@ -199,6 +201,7 @@ TEST(FitLoop, StopsOnTheValidationScoreAndReturnsItsBestIterate) {
 // near lr; only a smaller rate gets closer.
 struct HopsAroundThree {
   torch::Tensor x = torch::full({1, 1}, 10.13).set_requires_grad(true);
+  std::vector<double> distances;  // |x - 3| at each evaluation
 
   FitProblem Problem() {
     FitProblem p;
@@ -206,6 +209,7 @@ struct HopsAroundThree {
     p.single_phase = Phase::kPixels;
     p.evaluate = [this](Phase) {
       auto l = (x - 3).abs().sum(1);
+      distances.push_back(l.item<double>());
       return LossTerms{l, torch::zeros_like(l), l, l.detach()};
     };
     return p;
@@ -215,6 +219,7 @@ struct HopsAroundThree {
 struct HalvingRun {
   double distance;  // |x - 3| returned
   int steps, best_iteration;
+  double last_hops;  // the largest |x - 3| of the last 10 steps
 };
 
 HalvingRun RunHopsAroundThree(int halvings, bool last_after_halvings) {
@@ -231,7 +236,8 @@ HalvingRun RunHopsAroundThree(int halvings, bool last_after_halvings) {
   EXPECT_TRUE(out.ok()) << out.status().ToString();
   if (!out.ok()) return {};
   return {std::abs(p.x.item<double>() - 3), out->iterations,
-          out->best_iteration};
+          out->best_iteration,
+          *std::max_element(p.distances.end() - 11, p.distances.end() - 1)};
 }
 
 TEST(FitLoop, HalvesTheRateFromItsBestIterateOnAPlateau) {
@@ -240,6 +246,8 @@ TEST(FitLoop, HalvesTheRateFromItsBestIterateOnAPlateau) {
   EXPECT_GT(fixed.distance, 0.01);
   // Four halvings: steps of lr / 16, each from the best point so far.
   EXPECT_LT(halved.distance, 0.25 * fixed.distance);
+  EXPECT_GT(fixed.last_hops, 0.2);  // about lr = 0.5
+  EXPECT_LT(halved.last_hops, 0.1);
   EXPECT_GT(halved.steps, fixed.steps);
   EXPECT_LT(halved.steps, 2000);  // it still stops
   EXPECT_GT(halved.best_iteration, 0);

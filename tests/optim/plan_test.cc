@@ -45,6 +45,11 @@ TEST(Plan, TheDefaultLatentFitStopsOnAValidationViewWhenItCanSpareOne) {
   EXPECT_EQ(main.window, kValidationStop.least_patience);
   EXPECT_DOUBLE_EQ(main.rel_tolerance, kValidationStop.rel_tolerance);
   EXPECT_EQ(main.expected_steps, kValidationStop.expected_steps);
+  EXPECT_EQ(main.plateau_halvings, kValidationStop.halvings);
+  EXPECT_GT(main.plateau_halvings, 0);
+  EXPECT_EQ(main.halving_patience, kValidationStop.halving_patience);
+  EXPECT_EQ(main.last_after_halvings, kValidationStop.last_after_halvings);
+  EXPECT_NE(p.ToText().find("half the rate"), std::string::npos);
   EXPECT_EQ(p.stages[0].stop.validation_views, 0);  // trials: fixed steps
   // Its best iterate makes the faster noise rate safe; without it, 1x.
   EXPECT_EQ(p.stages[1].noise_lr_scale, kValidationStop.noise_lr_scale);

@@ -209,15 +209,25 @@ const char* WinnerName(TrialWinner w) {
   return "";
 }
 
+// What a validated fit does on a plateau, and which iterate it returns.
+std::string PlateauText(const StopRule& s) {
+  if (s.plateau_halvings <= 0) return "best returned";
+  return "then " + std::to_string(s.plateau_halvings) +
+         " x from the best at half the rate, waiting at least " +
+         std::to_string(s.halving_patience) + "; " +
+         (s.last_after_halvings ? "last" : "best") + " returned";
+}
+
 std::string StopText(const StopRule& s) {
-  char buf[200];
+  char buf[300];
   if (s.adaptive && s.validation_views > 0)
     std::snprintf(buf, sizeof(buf),
                   "adaptive %d..%d steps (on %d validation view(s): no gain "
-                  "> %g for %g x the steps to the last, at least %d; best "
-                  "returned; planned %d)",
+                  "> %g for %g x the steps to the last, at least %d; %s; "
+                  "planned %d)",
                   s.min_steps, s.max_steps, s.validation_views, s.rel_tolerance,
-                  s.patience, s.window, s.expected_steps);
+                  s.patience, s.window, PlateauText(s).c_str(),
+                  s.expected_steps);
   else if (s.adaptive)
     std::snprintf(buf, sizeof(buf),
                   "adaptive %d..%d steps (stalls < %g over %d same-phase "
@@ -385,7 +395,10 @@ std::string ReconstructionPlan::ToJson() const {
           .Add("rel_tolerance", s.stop.rel_tolerance)
           .Add("window", s.stop.window)
           .Add("validation_views", s.stop.validation_views)
-          .Add("patience", s.stop.patience);
+          .Add("patience", s.stop.patience)
+          .Add("plateau_halvings", s.stop.plateau_halvings)
+          .Add("halving_patience", s.stop.halving_patience)
+          .Add("last_after_halvings", s.stop.last_after_halvings);
     loss.Add("terms", LossText(s.loss))
         .Add("vgg_weight", s.loss.vgg_weight)
         .Add("vgg_views", s.loss.vgg_views);
