@@ -196,9 +196,9 @@ TEST(FitLoop, StopsOnTheValidationScoreAndReturnsItsBestIterate) {
   }
 }
 
-// Training and validation loss |x - 3|: Adam's steps stay about lr long
-// whatever the slope, so at one rate x hops around 3 and the score stalls
-// near lr; only a smaller rate gets closer.
+// Training and validation loss |x - 3| under public mode's Adam, whose every
+// step is lr long: at one rate x hops around 3 and the score stalls near
+// lr; only a smaller rate gets closer.
 struct HopsAroundThree {
   torch::Tensor x = torch::full({1, 1}, 10.13).set_requires_grad(true);
   std::vector<double> distances;  // |x - 3| at each evaluation
@@ -228,6 +228,7 @@ HalvingRun RunHopsAroundThree(int halvings, bool last_after_halvings) {
   FitContext ctx;
   FitSettings s = OnValidation(1);
   s.lr = 0.5;
+  s.optimizer = OptimizerMode::kPublicFreshAdam;
   s.rel_tolerance = 0.01;
   s.plateau_halvings = halvings;
   s.halving_patience = 10;
@@ -246,8 +247,8 @@ TEST(FitLoop, HalvesTheRateFromItsBestIterateOnAPlateau) {
   EXPECT_GT(fixed.distance, 0.01);
   // Four halvings: steps of lr / 16, each from the best point so far.
   EXPECT_LT(halved.distance, 0.25 * fixed.distance);
-  EXPECT_GT(fixed.last_hops, 0.2);  // about lr = 0.5
-  EXPECT_LT(halved.last_hops, 0.1);
+  EXPECT_GT(fixed.last_hops, 0.2);  // up to lr = 0.5
+  EXPECT_LT(halved.last_hops, 0.07);  // up to lr / 16
   EXPECT_GT(halved.steps, fixed.steps);
   EXPECT_LT(halved.steps, 2000);  // it still stops
   EXPECT_GT(halved.best_iteration, 0);
