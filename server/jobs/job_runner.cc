@@ -13,7 +13,6 @@
 #include <thread>
 
 #include "core/engine/catch_all.h"
-#include "core/engine/optim/fit_checkpoint.h"
 #include "core/engine/optim/reconstruct.h"
 #include "core/io/capture_io.h"
 #include "core/io/registration/register.h"
@@ -138,8 +137,11 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
                                                size_t slot, ProgressSink* next,
                                                CancelToken* cancel) const {
   const JobPaths paths = PathsFor(data_dir_, record.job.id());
-  ProgressCheckpoint checkpoint(paths.progress,
-                                ReadProgressMark(paths.progress),
+  // Everything this run writes stays in its attempt's folder until the
+  // scheduler's fenced commit promotes the results (attempt_files.h).
+  const AttemptPaths work =
+      AttemptPathsFor(data_dir_, record.job.id(), record.job.attempts());
+  ProgressCheckpoint checkpoint(work.progress, ReadProgressMark(work.progress),
                                 checkpoint_seconds_, next);
   ProgressSink* progress = &checkpoint;
   const pb::JobOptions options = NormalizeJobOptions(record.job.options());
@@ -178,7 +180,7 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
 
   ReconstructOptions engine = ToReconstructOptions(options);
   engine.device = devices_[slot];
-  engine.checkpoint_path = paths.checkpoint;
+  engine.checkpoint_path = work.checkpoint;
   engine.checkpoint_every = kEngineCheckpointSteps;
   engine.cache_dir = data_dir_ + "/cache";
   MG_RETURN_IF_ERROR(MakeDirs(engine.cache_dir));
@@ -189,23 +191,19 @@ StatusOr<JobRunResult> JobRunner::RunUnguarded(const JobRecord& record,
   if (cancel->cancelled()) return CancelledError("cancelled");
 
   Announce(progress, "write");
-  const std::string partial = paths.output + ".partial";
-  RemoveTree(partial);
-  MG_RETURN_IF_ERROR(WriteReconstruction(result, partial));
+  RemoveTree(work.output);
+  MG_RETURN_IF_ERROR(WriteReconstruction(result, work.output));
   // preview.png (and turntable.mp4 when asked): docs/maps.md.
-  MG_RETURN_IF_ERROR(WriteRelitPreview(result.maps.to(engine.device), partial,
-                                       options.turntable_frames(),
+  MG_RETURN_IF_ERROR(WriteRelitPreview(result.maps.to(engine.device),
+                                       work.output, options.turntable_frames(),
                                        preview_resolution_));
   if (!registration_report.empty()) {
-    std::ofstream(partial + "/registration.json") << registration_report;
+    std::ofstream(work.output + "/registration.json") << registration_report;
   }
-  // On disk before the rename, and the rename before SUCCEEDED commits.
-  MG_RETURN_IF_ERROR(SyncTree(partial));
-  RemoveTree(paths.output);
-  MG_RETURN_IF_ERROR(DurableRename(partial, paths.output));
-  RemoveFitCheckpoints(paths.checkpoint);  // the results supersede them
+  // On disk before the promotion's rename, which precedes SUCCEEDED.
+  MG_RETURN_IF_ERROR(SyncTree(work.output));
   return JobRunResult{
-      AnnotateSummary(result.summary_json, paths.output, warnings),
+      AnnotateSummary(result.summary_json, work.output, warnings),
       result.nonfinite_events};
 }
 

@@ -24,7 +24,7 @@ struct JobRunResult {
 class JobRunner {
  public:
   // `model` may be null (per-pixel jobs only); it outlives the runner.
-  // The job's progress mark (progress_mark.h) is written after decoding and
+  // The attempt's progress mark (progress_mark.h) is written after decoding and
   // then every `checkpoint_seconds` of optimisation.
   // preview.png is `preview_resolution` pixels square. A run takes the
   // device of `devices` with the fewest runs on it (workers spread over the
@@ -33,9 +33,12 @@ class JobRunner {
             double checkpoint_seconds = 2, int preview_resolution = 512,
             std::vector<torch::Device> devices = {torch::kCPU});
 
-  // Writes DATA/jobs/<id>/output atomically and durably. CANCELLED when
-  // `cancel` fired. Never throws: what the pipeline throws comes back as
-  // INTERNAL or RESOURCE_EXHAUSTED (core/engine/catch_all.h).
+  // Works in the folder of the record's attempt (AttemptPaths,
+  // server/util/job_paths.h), which it has been prepared with
+  // (PrepareAttempt), and leaves its results there, durably, for the
+  // fenced commit to promote. CANCELLED when `cancel` fired. Never throws: what
+  // the pipeline throws comes back as INTERNAL or RESOURCE_EXHAUSTED
+  // (core/engine/catch_all.h).
   StatusOr<JobRunResult> Run(const JobRecord& record, ProgressSink* progress,
                              CancelToken* cancel) const;
   const Model* model() const { return model_; }

@@ -39,14 +39,14 @@ LeaseKeeper::~LeaseKeeper() {
   thread_.join();
 }
 
-void LeaseKeeper::Track(const std::string& id, OnVerdict on_verdict) {
+void LeaseKeeper::Track(const LeaseRef& lease, OnVerdict on_verdict) {
   std::lock_guard<std::mutex> lock(mu_);
-  tracked_[id] = std::move(on_verdict);
+  tracked_[{lease.id, lease.attempt}] = std::move(on_verdict);
 }
 
-void LeaseKeeper::Untrack(const std::string& id) {
+void LeaseKeeper::Untrack(const LeaseRef& lease) {
   std::lock_guard<std::mutex> lock(mu_);
-  tracked_.erase(id);
+  tracked_.erase({lease.id, lease.attempt});
 }
 
 void LeaseKeeper::Loop() {
@@ -96,15 +96,17 @@ void LeaseKeeper::Loop() {
 }
 
 void LeaseKeeper::RenewOnce() {
-  std::vector<std::string> ids;
+  std::vector<LeaseRef> leases;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (const auto& [id, cb] : tracked_) ids.push_back(id);
+    for (const auto& [key, cb] : tracked_) {
+      leases.push_back({key.first, key.second});
+    }
   }
   StatusOr<std::vector<LeaseCheck>> checks =
       renewals_fail_ ? StatusOr<std::vector<LeaseCheck>>(
                            AbortedError("renewal refused (injected fault)"))
-                     : store_->Renew(ids, lease_ms_);
+                     : store_->Renew(leases, lease_ms_);
   std::vector<std::pair<OnVerdict, Verdict>> verdicts;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -120,12 +122,14 @@ void LeaseKeeper::RenewOnce() {
       spdlog::error("leases not renewed for {} ms: stopping {} run(s): {}",
                     lease_ms_ - lease_ms_ / 3, tracked_.size(),
                     checks.status().message());
-      for (auto& [id, cb] : tracked_) verdicts.emplace_back(cb, Verdict::kLost);
+      for (auto& [key, cb] : tracked_) {
+        verdicts.emplace_back(cb, Verdict::kLost);
+      }
       tracked_.clear();
     } else {
       last_renewed_ = now;
       for (const LeaseCheck& c : *checks) {
-        auto it = tracked_.find(c.id);
+        auto it = tracked_.find({c.id, c.attempt});
         if (it == tracked_.end()) continue;
         if (!c.held) {
           verdicts.emplace_back(it->second, Verdict::kLost);

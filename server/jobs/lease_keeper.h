@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "server/store/job_store.h"
@@ -32,9 +33,9 @@ class LeaseKeeper {
   ~LeaseKeeper();
 
   int64_t lease_ms() const { return lease_ms_; }
-  // Watches the lease of a job this replica just claimed.
-  void Track(const std::string& id, OnVerdict on_verdict);
-  void Untrack(const std::string& id);
+  // Watches the lease of the attempt of a job this replica just claimed.
+  void Track(const LeaseRef& lease, OnVerdict on_verdict);
+  void Untrack(const LeaseRef& lease);
 
  private:
   // Renewals after a change notification (a cancel) come at most this often.
@@ -49,7 +50,8 @@ class LeaseKeeper {
   std::function<void(const JobRecord&)> on_requeued_;
   const bool renewals_fail_;  // the test hook in lease_keeper.cc
   std::mutex mu_;
-  std::map<std::string, OnVerdict> tracked_;
+  // By (job, attempt): a stale attempt's verdict never reaches a newer one.
+  std::map<std::pair<std::string, int>, OnVerdict> tracked_;
   std::chrono::steady_clock::time_point last_renewed_;
   bool stop_ = false;
   std::thread thread_;

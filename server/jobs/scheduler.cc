@@ -5,15 +5,16 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 #include "core/engine/catch_all.h"
 #include "server/jobs/admission.h"
+#include "server/jobs/attempt_files.h"
 #include "server/jobs/cache_key.h"
 #include "server/jobs/heap_release.h"
 #include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_progress.h"
-#include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/quotas.h"
 #include "server/util/clock.h"
@@ -93,9 +94,13 @@ Status Scheduler::Recover() {
                         return QuarantineIfCrashed(r);
                       }));
   for (const JobRecord& r : requeued) {
+    const std::optional<int> from =
+        NewestStartedAttempt(config_.data_dir, r.job.id(), r.job.attempts());
     Announce(r,
              r.job.state() != pb::QUEUED ? r.job.error()
-             : fs::exists(PathsFor(config_.data_dir, r.job.id()).checkpoint)
+             : from && fs::exists(
+                           AttemptPathsFor(config_.data_dir, r.job.id(), *from)
+                               .checkpoint)
                  ? "interrupted run will resume from its checkpoint"
                  : "interrupted run will restart",
              0);
@@ -125,8 +130,14 @@ Status Scheduler::Recover() {
 }
 
 bool Scheduler::QuarantineIfCrashed(JobRecord* record) const {
+  // The dead attempt's mark; one that died before writing it left the
+  // mark of the attempt before, so its death counts as that run's end.
+  const std::string& id = record->job.id();
+  const int attempt =
+      NewestStartedAttempt(config_.data_dir, id, record->job.attempts())
+          .value_or(record->job.attempts());
   return QuarantineIfCrashLoop(
-      record, PathsFor(config_.data_dir, record->job.id()).progress,
+      record, AttemptPathsFor(config_.data_dir, id, attempt).progress,
       config_.max_crashes, NowUnixMs());
 }
 
@@ -150,8 +161,9 @@ void Scheduler::Shutdown() {
                        [this] { return running_.empty(); });
   }
   stopping_ = true;
-  for (auto& [id, run] : running_) {
-    LogJob(spdlog::level::info, id, "interrupted by shutdown; stays queued");
+  for (auto& [key, run] : running_) {
+    LogJob(spdlog::level::info, key.first,
+           "interrupted by shutdown; stays queued");
     run->token.Cancel();
   }
   lock.unlock();
@@ -214,9 +226,11 @@ StatusOr<bool> Scheduler::Accept(JobRecord* record) {
 StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
   std::unique_lock<std::mutex> lock(mu_);
   MG_ASSIGN_OR_RETURN(JobRecord r, store_->Get(id));
-  if (auto it = running_.find(id); it != running_.end()) {
-    it->second->user_cancelled = true;
-    it->second->token.Cancel();
+  if (const auto runs = RunsOfLocked(id); !runs.empty()) {
+    for (const auto& run : runs) {
+      run->user_cancelled = true;
+      run->token.Cancel();
+    }
     LogJob(spdlog::level::info, id, "cancel requested while running");
     return r;  // the worker records CANCELLED at the next step
   }
@@ -245,11 +259,13 @@ StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
 Status Scheduler::Delete(const std::string& id) {
   std::unique_lock<std::mutex> lock(mu_);
   MG_ASSIGN_OR_RETURN(JobRecord r, store_->Get(id));
-  if (auto it = running_.find(id); it != running_.end()) {
+  if (const auto runs = RunsOfLocked(id); !runs.empty()) {
     // The worker removes the files once the engine has let go of them.
-    it->second->deleted = true;
-    it->second->user_cancelled = true;
-    it->second->token.Cancel();
+    for (const auto& run : runs) {
+      run->deleted = true;
+      run->user_cancelled = true;
+      run->token.Cancel();
+    }
   } else {
     ForgetQueuedLocked(id);
     // A run on another replica stops at its next renewal: the record and
@@ -277,13 +293,15 @@ Status Scheduler::AdmitCost(const pb::JobOptions& options,
 void Scheduler::Decorate(pb::Job* job) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (auto it = running_.find(job->id()); it != running_.end()) {
-      // Taken by a worker that has not published its first estimate yet.
-      const double live = it->second->live.eta_seconds();
-      job->set_eta_seconds(live >= 0 ? live
-                                     : eta_->EstimateJobSeconds(
-                                           job->options(), it->second->shape));
-      *job->mutable_progress() = it->second->live.progress();
+    if (const auto runs = RunsOfLocked(job->id()); !runs.empty()) {
+      // The newest attempt's; taken by a worker that has not published its
+      // first estimate yet.
+      const RunningJob& run = *runs.back();
+      const double live = run.live.eta_seconds();
+      job->set_eta_seconds(
+          live >= 0 ? live
+                    : eta_->EstimateJobSeconds(job->options(), run.shape));
+      *job->mutable_progress() = run.live.progress();
       return;
     }
     if (job->state() != pb::QUEUED) return;
@@ -304,7 +322,7 @@ void Scheduler::Decorate(pb::Job* job) {
 double Scheduler::SecondsSinceProgress() const {
   std::lock_guard<std::mutex> lock(mu_);
   double quiet = 0;
-  for (const auto& [id, run] : running_) {
+  for (const auto& [key, run] : running_) {
     quiet = std::max(quiet, run->live.seconds_quiet());
   }
   return quiet;
@@ -315,7 +333,7 @@ double Scheduler::QueuedEtaLocked(const std::string& id, int* position) const {
   // progress, then each job ahead takes the worker free first, and this
   // job's own run follows on the next one.
   std::vector<double> free_at(std::max(1, config_.workers), 0.0);
-  for (const auto& [running_id, run] : running_) {
+  for (const auto& [key, run] : running_) {
     *std::min_element(free_at.begin(), free_at.end()) +=
         std::max(0.0, run->live.eta_seconds());
   }
@@ -379,6 +397,16 @@ void Scheduler::RemoveJobFiles(const std::string& id) {
   RemoveTree(PathsFor(config_.data_dir, id).dir);
 }
 
+std::vector<std::shared_ptr<Scheduler::RunningJob>> Scheduler::RunsOfLocked(
+    const std::string& id) {
+  std::vector<std::shared_ptr<RunningJob>> runs;
+  for (auto it = running_.lower_bound({id, 0});
+       it != running_.end() && it->first.first == id; ++it) {
+    runs.push_back(it->second);
+  }
+  return runs;
+}
+
 void Scheduler::WorkerLoop() {
   // Between claims a worker sleeps until the store announces a change,
   // polling as the fallback.
@@ -408,6 +436,7 @@ void Scheduler::WorkerLoop() {
       continue;
     }
     const std::string id = (*claimed)->job.id();
+    const RunKey key(id, (*claimed)->job.attempts());
     auto run = std::make_shared<RunningJob>();
     bool shape_known = false;
     {
@@ -417,12 +446,13 @@ void Scheduler::WorkerLoop() {
         shape_known = true;
       }
       ForgetQueuedLocked(id);
-      running_[id] = run;
+      running_[key] = run;
       if (stopping_) run->token.Cancel();  // claimed as shutdown began
     }
     if (!shape_known) run->shape = InputShape((*claimed)->job);
-    leases_->Track(
-        id, [this, id](LeaseKeeper::Verdict v) { OnLeaseVerdict(id, v); });
+    leases_->Track({id, key.second}, [this, key](LeaseKeeper::Verdict v) {
+      OnLeaseVerdict(key, v);
+    });
     metrics_->WorkerStarted();
     // The worker thread's wall: the runner returns Status, but the
     // bookkeeping around it must not end the process either.
@@ -435,10 +465,10 @@ void Scheduler::WorkerLoop() {
     }
     ReleaseFreeHeap();  // the job's memory is freed by now
     metrics_->WorkerFinished();
-    leases_->Untrack(id);
+    leases_->Untrack({id, key.second});
     {
       std::lock_guard<std::mutex> lock(mu_);
-      running_.erase(id);
+      running_.erase(key);
     }
     drain_cv_.notify_all();
     RefreshGauges();
@@ -449,12 +479,16 @@ void Scheduler::Execute(JobRecord r, const std::shared_ptr<RunningJob>& run) {
   const std::string id = r.job.id();
   // Only after the claim committed RUNNING: a death in between finds the
   // previous run's mark and counts no crash.
-  if (Status s = BeginRun(PathsFor(config_.data_dir, id).progress); !s.ok()) {
+  if (Status s = PrepareAttempt(config_.data_dir, id, r.job.attempts());
+      !s.ok()) {
     LogJob(spdlog::level::warn, id, "{}", s.ToString());
   }
   if (run->token.cancelled()) {  // cancelled between claim and start
     std::lock_guard<std::mutex> lock(mu_);
-    if (run->deleted) return;
+    if (run->deleted) {
+      RemoveJobFiles(id);
+      return;
+    }
     if (run->user_cancelled) {
       if (Status s = Transition(&r, pb::CANCELLED, "cancelled"); !s.ok()) {
         LogJob(spdlog::level::err, id, "cannot record cancel: {}",
@@ -479,10 +513,14 @@ void Scheduler::Execute(JobRecord r, const std::shared_ptr<RunningJob>& run) {
 }
 
 Status Scheduler::Transition(JobRecord* r, pb::JobState to,
-                             const std::string& message, double eta_seconds) {
+                             const std::string& message, double eta_seconds,
+                             const JobStore::BeforeCommit& before_commit) {
   r->job.set_state(to);
   if (IsTerminal(to)) r->job.set_finished_unix_ms(NowUnixMs());
-  MG_RETURN_IF_ERROR(store_->Update(*r));
+  MG_RETURN_IF_ERROR(store_->Update(*r, before_commit));
+  // Nothing resumes an ended job: its checkpoints go (a stale run's folder
+  // goes when that run ends, EndStaleAttempt).
+  if (IsTerminal(to)) RemoveAttempts(config_.data_dir, r->job.id());
   Announce(*r, message, eta_seconds);
   return OkStatus();
 }
@@ -503,11 +541,12 @@ void Scheduler::Announce(const JobRecord& r, const std::string& message,
          r.job.id(), "{}", message.empty() ? StateName(state) : message);
 }
 
-void Scheduler::OnLeaseVerdict(const std::string& id,
+void Scheduler::OnLeaseVerdict(const RunKey& key,
                                LeaseKeeper::Verdict verdict) {
   std::lock_guard<std::mutex> lock(mu_);
-  auto it = running_.find(id);
+  auto it = running_.find(key);
   if (it == running_.end()) return;
+  const std::string& id = key.first;
   if (verdict == LeaseKeeper::Verdict::kLost) {
     if (!it->second->lease_lost) {
       LogJob(spdlog::level::warn, id,
@@ -561,7 +600,13 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
     RemoveJobFiles(id);
     return;
   }
-  if (run->lease_lost) return;  // the lease's holder commits, not this run
+  if (run->lease_lost) {
+    // The lease's holder commits, not this run, which touches only its own
+    // attempt folder.
+    lock.unlock();
+    EndStaleAttempt(store_, config_.data_dir, id, r.job.attempts());
+    return;
+  }
   if (run->token.cancelled() && !run->user_cancelled) {
     // Shutdown: the record goes back to QUEUED; the checkpoint resumes it.
     if (Status s = Transition(&r, pb::QUEUED,
@@ -588,14 +633,24 @@ void Scheduler::Run(JobRecord r, const std::shared_ptr<RunningJob>& run) {
                         NeedsModel(NormalizeJobOptions(r.job.options())) &&
                             model_fingerprint_.empty()));
   }
-  r.stored_bytes = TreeBytes(PathsFor(config_.data_dir, id).dir);
+  const int attempt = r.job.attempts();
+  const bool promote = outcome == pb::SUCCEEDED;
+  r.stored_bytes =
+      BytesAfterCommit(config_.data_dir, id, promote ? attempt : 0);
   const std::string message =
       outcome == pb::FAILED
           ? r.job.error()
           : (outcome == pb::SUCCEEDED ? "succeeded" : "cancelled");
-  if (Status s = Transition(&r, outcome, message); !s.ok()) {
-    // The lease went to another replica meanwhile: its run commits.
+  // The results reach output/ inside the fenced commit: a run whose lease
+  // is gone moves nothing.
+  const auto promote_output = [&] {
+    return promote ? PromoteOutput(config_.data_dir, id, attempt) : OkStatus();
+  };
+  if (Status s = Transition(&r, outcome, message, 0, promote_output); !s.ok()) {
+    // The lease went to another replica meanwhile (its run commits), or the
+    // job was deleted through one: this run is stale now.
     LogJob(spdlog::level::err, id, "cannot record outcome: {}", s.ToString());
+    EndStaleAttempt(store_, config_.data_dir, id, attempt);
     return;
   }
   metrics_->job_duration().Observe(seconds);

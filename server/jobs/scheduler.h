@@ -13,6 +13,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "server/config.h"
@@ -79,23 +80,30 @@ class Scheduler {
     CaptureShape shape;       // of its upload, read once (InputShape)
   };
 
+  // A run on this server: (job id, attempt). Two attempts of one job may
+  // run here at once, the older one's lease lost and its run not yet
+  // stopped; each keeps its own state, lease and folder.
+  using RunKey = std::pair<std::string, int>;
+
   // Claims jobs from the store and runs them until shutdown.
   void WorkerLoop();
   // For a job whose server died while running it: counts the crash from
   // its progress mark and quarantines it at --max-crashes
   // (server/jobs/quarantine.h).
   bool QuarantineIfCrashed(JobRecord* record) const;
-  void OnLeaseVerdict(const std::string& id, LeaseKeeper::Verdict verdict);
+  void OnLeaseVerdict(const RunKey& key, LeaseKeeper::Verdict verdict);
   // Starts a claimed job unless it was cancelled or no longer fits the
   // limits, then runs it.
   void Execute(JobRecord r, const std::shared_ptr<RunningJob>& run);
   // Runs a RUNNING job and commits its outcome.
   void Run(JobRecord r, const std::shared_ptr<RunningJob>& run);
   // The one way this server changes a job's state: sets `to` (and the
-  // finish time when terminal), commits *r and then Announces it. When the
-  // commit fails nothing else happens.
+  // finish time when terminal), commits *r (running `before_commit` inside
+  // the commit, JobStore::Update) and then Announces it; a job that ended
+  // loses its attempt folders. When the commit fails nothing else happens.
   Status Transition(JobRecord* r, pb::JobState to, const std::string& message,
-                    double eta_seconds = 0);
+                    double eta_seconds = 0,
+                    const JobStore::BeforeCommit& before_commit = {});
   // What follows every committed change of state, the store's own (claims,
   // RequeueExpired) included: the event, the outcome's metric, the log.
   void Announce(const JobRecord& r, const std::string& message,
@@ -106,6 +114,8 @@ class Scheduler {
                     double eta_seconds);
   void RefreshGauges();
   void RemoveJobFiles(const std::string& id);
+  // The runs of job `id` on this server, oldest attempt first.
+  std::vector<std::shared_ptr<RunningJob>> RunsOfLocked(const std::string& id);
   // A queued job's place in queue_ and the seconds until it ends: the rest
   // of the runs in progress and the jobs ahead, on --workers workers; -1
   // when it is not in queue_.
@@ -136,7 +146,7 @@ class Scheduler {
     CaptureShape shape;
   };
   std::map<std::string, QueuedJob> queued_options_;
-  std::map<std::string, std::shared_ptr<RunningJob>> running_;
+  std::map<RunKey, std::shared_ptr<RunningJob>> running_;
   bool accepting_ = true;
   bool draining_ = false;  // no new job starts
   bool stopping_ = false;  // workers exit

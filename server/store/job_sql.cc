@@ -1,5 +1,7 @@
 #include "server/store/job_sql.h"
 
+#include <limits>
+
 namespace mg::server {
 
 Status ReadRecord(const RecordRow& row, JobRecord* r) {
@@ -28,6 +30,52 @@ std::map<std::string, std::vector<pb::JobEvent>> EventsByJob(
   std::map<std::string, std::vector<pb::JobEvent>> by_job;
   for (const auto& [id, e] : events) by_job[id].push_back(e);
   return by_job;
+}
+
+bool HoldsAnyAttempt(const HeldLeases& held, const std::string& id) {
+  auto it = held.lower_bound({id, std::numeric_limits<int>::min()});
+  return it != held.end() && it->first == id;
+}
+
+void ForgetJob(HeldLeases* held, const std::string& id) {
+  while (HoldsAnyAttempt(*held, id)) {
+    held->erase(held->lower_bound({id, std::numeric_limits<int>::min()}));
+  }
+}
+
+SqlStatement UpdateCondition(
+    const JobRecord& r, bool run, const std::string& replica, int first,
+    const std::function<std::string(int)>& placeholder) {
+  SqlStatement st;
+  auto bind = [&](SqlArg value) {
+    st.args.push_back(std::move(value));
+    return placeholder(first + static_cast<int>(st.args.size()) - 1);
+  };
+  const int64_t running = static_cast<int64_t>(pb::RUNNING);
+  if (run) {
+    st.sql = "state = " + bind(running) + " AND replica = " + bind(replica) +
+             " AND attempts = " + bind(int64_t{r.job.attempts()});
+  } else {
+    st.sql = "state <> " + bind(running) + " AND version = " + bind(r.version);
+  }
+  return st;
+}
+
+Status UpdateRefused(const JobRecord& r, bool exists, bool run,
+                     const std::string& holder, int64_t holder_attempt) {
+  const std::string& id = r.job.id();
+  if (!exists) return NotFoundError("job " + id + " not found");
+  if (run || r.job.state() == pb::RUNNING) {
+    return AbortedError("job " + id + ": this replica's lease on attempt " +
+                        std::to_string(r.job.attempts()) + " is gone (now " +
+                        (holder.empty() ? std::string("unleased")
+                                        : "held by " + holder + ", attempt " +
+                                              std::to_string(holder_attempt)) +
+                        ")");
+  }
+  return AbortedError("job " + id +
+                      " changed since it was read (a worker claimed it, or "
+                      "another request changed it); read it again");
 }
 
 SqlStatement ListStatement(const JobQuery& q,

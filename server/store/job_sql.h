@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <variant>
@@ -45,6 +46,26 @@ struct SqlStatement {
   std::string sql;
   std::vector<SqlArg> args;  // bound to parameters 1, 2, ...
 };
+// The (job, attempt) pairs a store instance claimed and still leases.
+using HeldLeases = std::set<std::pair<std::string, int>>;
+// Whether `held` has an attempt of job `id`: then an Update of the job is a
+// run's commit, fenced by the record's own attempt, so that a stale run's
+// commit fails while the same instance runs a newer attempt.
+bool HoldsAnyAttempt(const HeldLeases& held, const std::string& id);
+void ForgetJob(HeldLeases* held, const std::string& id);
+
+// Update's condition after `id = <parameter 1>`, its parameters numbered
+// from `first`: a run's commit (`run`) only while the job is RUNNING on
+// `replica` in the record's attempt; anyone else's never over a run in
+// progress, nor over a change made since the record was read (its version).
+SqlStatement UpdateCondition(
+    const JobRecord& r, bool run, const std::string& replica, int first,
+    const std::function<std::string(int)>& placeholder);
+// Why an Update of job `id` changed no row: NOT_FOUND when the row is gone,
+// else ABORTED; `holder` says who holds the job now ("" when nobody).
+Status UpdateRefused(const JobRecord& r, bool exists, bool run,
+                     const std::string& holder, int64_t holder_attempt);
+
 // The SELECT of JobStore::List; `placeholder(n)` spells parameter n
 // ("?1" in SQLite, "$1" in PostgreSQL).
 SqlStatement ListStatement(const JobQuery& q,

@@ -52,9 +52,18 @@ struct StoreQuotas {
   int64_t tenant_max_bytes = 0;   // stored bytes of the tenant, this job's too
 };
 
+// A lease this replica holds: a job's attempt. Two attempts of one job may
+// run on one replica at once (the older one's lease lost and not yet
+// stopped); only the newer one's lease is held.
+struct LeaseRef {
+  std::string id;
+  int attempt = 0;
+};
+
 // A held lease after a renewal.
 struct LeaseCheck {
   std::string id;
+  int attempt = 0;
   bool held = false;              // false: expired or taken; stop the run
   bool cancel_requested = false;  // someone asked to cancel the job
 };
@@ -74,9 +83,16 @@ class JobStore {
   virtual StatusOr<std::optional<JobRecord>> InsertAdmitted(
       JobRecord* record, const StoreQuotas& limits) = 0;
   // Replaces the stored record with the same id (NOT_FOUND if absent). For
-  // a job this store instance claimed, only while its lease on that attempt
-  // holds; ABORTED otherwise.
+  // a job this store instance claimed, only while its lease on the
+  // record's attempt (job.attempts) holds; ABORTED otherwise.
   virtual Status Update(const JobRecord& record) = 0;
+  // Update that runs `before_commit` once the write has passed its checks
+  // and before it commits; its error rolls the write back. While it runs no
+  // other attempt of a claimed job can start: a run promotes its files
+  // there (server/jobs/attempt_files.h).
+  using BeforeCommit = std::function<Status()>;
+  virtual Status Update(const JobRecord& record,
+                        const BeforeCommit& before_commit) = 0;
   virtual StatusOr<JobRecord> Get(const std::string& id) = 0;
   // A trivial query: UNAVAILABLE while the database cannot be reached
   // (readiness, server/app/readiness.h).
@@ -104,9 +120,10 @@ class JobStore {
   // a lease of `lease_ms`; nullopt when the queue is empty. Later updates of
   // the job by this store commit only while the lease is this replica's.
   virtual StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) = 0;
-  // Extends this replica's registration and its leases on `ids`.
+  // Extends this replica's registration and its `leases` that it still
+  // holds; a check per lease, in order.
   virtual StatusOr<std::vector<LeaseCheck>> Renew(
-      const std::vector<std::string>& ids, int64_t lease_ms) = 0;
+      const std::vector<LeaseRef>& leases, int64_t lease_ms) = 0;
   // For a job whose server died while running it: updates job.crashes and,
   // at the crash limit, makes the record FAILED and returns true
   // (QuarantineIfCrashLoop, server/jobs/quarantine.h).

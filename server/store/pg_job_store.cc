@@ -101,6 +101,18 @@ Status ReadRecord(const PgRows& rows, int i, JobRecord* r) {
 
 PgParam State(pb::JobState s) { return PgInt(static_cast<int64_t>(s)); }
 
+std::vector<PgParam> PgParams(const std::vector<SqlArg>& args) {
+  std::vector<PgParam> params;
+  for (const SqlArg& arg : args) {
+    if (const auto* v = std::get_if<int64_t>(&arg)) {
+      params.push_back(PgInt(*v));
+    } else {
+      params.push_back({std::get<std::string>(arg)});
+    }
+  }
+  return params;
+}
+
 // Rolls back unless committed: every early return of a transaction.
 class Transaction {
  public:
@@ -299,44 +311,41 @@ StatusOr<int64_t> PgJobStore::WriteRow(const JobRecord& r,
   return rows.affected();
 }
 
-Status PgJobStore::Update(const JobRecord& r) {
+Status PgJobStore::Update(const JobRecord& r) { return Update(r, {}); }
+
+Status PgJobStore::Update(const JobRecord& r,
+                          const BeforeCommit& before_commit) {
   std::lock_guard<std::mutex> lock(mu_);
   const std::string& id = r.job.id();
-  auto held = held_.find(id);
-  int64_t changed = 0;
-  if (held != held_.end()) {
-    // A run's commit: only while this replica still holds that attempt.
-    MG_ASSIGN_OR_RETURN(
-        changed,
-        WriteRow(r, "state = $10 AND replica = $11 AND attempts = $12",
-                 {State(pb::RUNNING), {replica_}, PgInt(held->second)}));
-    if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
-  } else {
-    // Anyone else: never over a run in progress, never over a change made
-    // since `r` was read.
-    MG_ASSIGN_OR_RETURN(changed,
-                        WriteRow(r, "state <> $10 AND version = $11",
-                                 {State(pb::RUNNING), PgInt(r.version)}));
+  const bool run = HoldsAnyAttempt(held_, id);
+  // The written row stays locked until the commit: no claim or requeue
+  // takes the job while before_commit runs.
+  auto write = [&]() -> Status {
+    Transaction tx(db_.get());
+    MG_RETURN_IF_ERROR(tx.Begin());
+    SqlStatement fence = UpdateCondition(
+        r, run, replica_, 10, [](int n) { return "$" + std::to_string(n); });
+    MG_ASSIGN_OR_RETURN(int64_t changed,
+                        WriteRow(r, fence.sql, PgParams(fence.args)));
+    if (changed == 0) {
+      MG_ASSIGN_OR_RETURN(
+          PgRows now,
+          db_->Exec("SELECT replica, attempts FROM jobs WHERE id = $1",
+                    {{id}}));
+      const bool exists = now.size() == 1;
+      return UpdateRefused(r, exists, run, exists ? now.Text(0, 0) : "",
+                           exists ? now.Int(0, 1) : 0);
+    }
+    if (before_commit) MG_RETURN_IF_ERROR(before_commit());
+    MG_RETURN_IF_ERROR(
+        db_->Exec("SELECT pg_notify($1, '')", {{kChannel}}).status());
+    return tx.Commit();
+  };
+  Status written = write();
+  if (!written.ok() || r.job.state() != pb::RUNNING) {
+    held_.erase({id, r.job.attempts()});
   }
-  if (changed == 1) {
-    (void)db_->Exec("SELECT pg_notify($1, '')", {{kChannel}});
-    return OkStatus();
-  }
-  MG_ASSIGN_OR_RETURN(PgRows exists,
-                      db_->Exec("SELECT replica, attempts, state FROM jobs "
-                                "WHERE id = $1",
-                                {{id}}));
-  if (exists.size() == 0) return NotFoundError("job " + id + " not found");
-  if (held != held_.end() || r.job.state() == pb::RUNNING) {
-    return AbortedError("job " + id + ": this replica's lease is gone (now " +
-                        (exists.Text(0, 0).empty()
-                             ? std::string("unleased")
-                             : "held by " + exists.Text(0, 0)) +
-                        ", attempt " + exists.Text(0, 1) + ")");
-  }
-  return AbortedError("job " + id +
-                      " changed on another replica since it was read; "
-                      "read it again");
+  return written;
 }
 
 StatusOr<JobRecord> PgJobStore::Get(const std::string& id) {
@@ -351,20 +360,12 @@ StatusOr<JobRecord> PgJobStore::Get(const std::string& id) {
 StatusOr<std::vector<JobRecord>> PgJobStore::List(const JobQuery& q) {
   SqlStatement st =
       ListStatement(q, [](int n) { return "$" + std::to_string(n); });
-  std::vector<PgParam> params;
-  for (const SqlArg& arg : st.args) {
-    if (const auto* v = std::get_if<int64_t>(&arg)) {
-      params.push_back(PgInt(*v));
-    } else {
-      params.push_back({std::get<std::string>(arg)});
-    }
-  }
-  return Query(st.sql, params);
+  return Query(st.sql, PgParams(st.args));
 }
 
 Status PgJobStore::Delete(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
-  held_.erase(id);
+  ForgetJob(&held_, id);
   return db_->Exec("DELETE FROM jobs WHERE id = $1", {{id}}).status();
 }
 
@@ -493,12 +494,12 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
                 {{r.tenant}})
           .status());
   MG_RETURN_IF_ERROR(tx.Commit());
-  held_[r.job.id()] = r.job.attempts();
+  held_.insert({r.job.id(), r.job.attempts()});
   return std::optional<JobRecord>(std::move(r));
 }
 
 StatusOr<std::vector<LeaseCheck>> PgJobStore::Renew(
-    const std::vector<std::string>& ids, int64_t lease_ms) {
+    const std::vector<LeaseRef>& leases, int64_t lease_ms) {
   std::lock_guard<std::mutex> lock(mu_);
   MG_RETURN_IF_ERROR(
       db_->Exec(std::string("UPDATE replicas SET expires_ms = ") + kNowMs +
@@ -506,25 +507,25 @@ StatusOr<std::vector<LeaseCheck>> PgJobStore::Renew(
                 {{replica_}, PgInt(lease_ms)})
           .status());
   std::vector<LeaseCheck> out;
-  for (const std::string& id : ids) {
+  for (const LeaseRef& lease : leases) {
     LeaseCheck check;
-    check.id = id;
-    auto held = held_.find(id);
-    if (held != held_.end()) {
+    check.id = lease.id;
+    check.attempt = lease.attempt;
+    if (held_.count({lease.id, lease.attempt}) > 0) {
       MG_ASSIGN_OR_RETURN(
           PgRows rows,
           db_->Exec(std::string("UPDATE jobs SET lease_expires_ms = ") +
                         kNowMs +
                         " + $2 WHERE id = $1 AND state = $3 AND replica = $4 "
                         "AND attempts = $5 RETURNING cancel_requested",
-                    {{id},
+                    {{lease.id},
                      PgInt(lease_ms),
                      State(pb::RUNNING),
                      {replica_},
-                     PgInt(held->second)}));
+                     PgInt(lease.attempt)}));
       check.held = rows.size() == 1;
       check.cancel_requested = check.held && rows.Bool(0, 0);
-      if (!check.held) held_.erase(held);
+      if (!check.held) held_.erase({lease.id, lease.attempt});
     }
     out.push_back(check);
   }
@@ -550,6 +551,7 @@ StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(
     if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
     MG_RETURN_IF_ERROR(WriteRow(r, "TRUE", {}).status());
     r.version += 1;
+    held_.erase({r.job.id(), r.job.attempts()});
   }
   if (!changed.empty()) {
     MG_RETURN_IF_ERROR(

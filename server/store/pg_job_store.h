@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,6 +30,8 @@ class PgJobStore : public JobStore {
   StatusOr<std::optional<JobRecord>> InsertAdmitted(
       JobRecord* record, const StoreQuotas& limits) override;
   Status Update(const JobRecord& record) override;
+  Status Update(const JobRecord& record,
+                const BeforeCommit& before_commit) override;
   StatusOr<JobRecord> Get(const std::string& id) override;
   Status Ping() override;
   StatusOr<std::vector<JobRecord>> List(const JobQuery& query) override;
@@ -45,7 +48,7 @@ class PgJobStore : public JobStore {
   Status RegisterReplica(int64_t lease_ms) override;
   Status RetireReplica() override;
   StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) override;
-  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<std::string>& ids,
+  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<LeaseRef>& leases,
                                           int64_t lease_ms) override;
   StatusOr<std::vector<JobRecord>> RequeueExpired(
       const CrashVerdict& quarantine) override;
@@ -78,8 +81,8 @@ class PgJobStore : public JobStore {
   const std::string replica_;
   std::mutex mu_;  // guards db_ and held_
   std::unique_ptr<PgConnection> db_;
-  // Jobs this replica claimed and still leases: id -> attempt.
-  std::map<std::string, int> held_;
+  // The (job, attempt) pairs this replica claimed and still leases.
+  std::set<std::pair<std::string, int>> held_;
 
   std::unique_ptr<PgConnection> listener_;
   std::thread listen_thread_;

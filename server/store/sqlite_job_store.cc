@@ -393,42 +393,35 @@ StatusOr<int64_t> SqliteJobStore::WriteRowLocked(
   return sqlite3_changes(db_);
 }
 
-Status SqliteJobStore::Update(const JobRecord& r) {
+Status SqliteJobStore::Update(const JobRecord& r) { return Update(r, {}); }
+
+Status SqliteJobStore::Update(const JobRecord& r,
+                              const BeforeCommit& before_commit) {
   const std::string& id = r.job.id();
   {
     std::lock_guard<std::mutex> lock(mu_);
-    auto held = held_.find(id);
-    const bool was_held = held != held_.end();
-    int64_t changed = 0;
-    if (was_held) {
-      // A run's commit: only while this instance still holds that attempt.
-      MG_ASSIGN_OR_RETURN(
-          changed,
-          WriteRowLocked(r, "state = ?10 AND replica = ?11 AND attempts = ?12",
-                         {StateArg(pb::RUNNING), replica_,
-                          static_cast<int64_t>(held->second)}));
-      if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
-    } else {
-      // Anyone else: never over a run in progress, never over a change
-      // made since `r` was read.
-      MG_ASSIGN_OR_RETURN(changed,
-                          WriteRowLocked(r, "state != ?10 AND version = ?11",
-                                         {StateArg(pb::RUNNING), r.version}));
-    }
-    if (changed == 0) {
-      MG_ASSIGN_OR_RETURN(
-          int64_t exists,
-          QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE id = ?1", {id}));
-      if (exists == 0) return NotFoundError("job " + id + " not found");
-      if (was_held || r.job.state() == pb::RUNNING) {
-        return AbortedError("job " + id +
-                            ": this server's lease on it is gone (another "
-                            "server took it over)");
+    const bool run = HoldsAnyAttempt(held_, id);
+    // BEGIN IMMEDIATE holds the file's write lock until the commit: no
+    // other instance claims the job while before_commit runs.
+    Status written = InTransaction([&]() -> Status {
+      SqlStatement fence = UpdateCondition(
+          r, run, replica_, 10, [](int n) { return "?" + std::to_string(n); });
+      MG_ASSIGN_OR_RETURN(int64_t changed,
+                          WriteRowLocked(r, fence.sql, fence.args));
+      if (changed == 0) {
+        Statement now(db_, "SELECT replica, attempts FROM jobs WHERE id = ?1",
+                      {id});
+        MG_RETURN_IF_ERROR(now.status());
+        const bool exists = now.Step() == SQLITE_ROW;
+        return UpdateRefused(r, exists, run, exists ? now.Blob(0) : "",
+                             exists ? now.Int(1) : 0);
       }
-      return AbortedError("job " + id +
-                          " changed since it was read (a worker claimed it, "
-                          "or another request changed it); read it again");
+      return before_commit ? before_commit() : OkStatus();
+    });
+    if (!written.ok() || r.job.state() != pb::RUNNING) {
+      held_.erase({id, r.job.attempts()});
     }
+    MG_RETURN_IF_ERROR(written);
   }
   Announce();
   return OkStatus();
@@ -497,7 +490,7 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
 Status SqliteJobStore::Delete(const std::string& id) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    held_.erase(id);
+    ForgetJob(&held_, id);
     Statement st(db_, "DELETE FROM jobs WHERE id = ?1", {id});
     MG_RETURN_IF_ERROR(st.status());
     MG_RETURN_IF_ERROR(st.StepDone());
@@ -594,34 +587,35 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
       claimed = std::move(r);
       return OkStatus();
     }));
-    if (claimed) held_[claimed->job.id()] = claimed->job.attempts();
+    if (claimed) held_.insert({claimed->job.id(), claimed->job.attempts()});
   }
   if (claimed) Announce();
   return claimed;
 }
 
 StatusOr<std::vector<LeaseCheck>> SqliteJobStore::Renew(
-    const std::vector<std::string>& ids, int64_t lease_ms) {
+    const std::vector<LeaseRef>& leases, int64_t lease_ms) {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<LeaseCheck> out;
   MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
     out.clear();
-    for (const std::string& id : ids) {
+    for (const LeaseRef& lease : leases) {
       LeaseCheck check;
-      check.id = id;
-      if (auto held = held_.find(id); held != held_.end()) {
+      check.id = lease.id;
+      check.attempt = lease.attempt;
+      if (held_.count({lease.id, lease.attempt}) > 0) {
         Statement st(db_,
                      "UPDATE jobs SET lease_expires_ms = ?2 WHERE id = ?1 AND "
                      "state = ?3 AND replica = ?4 AND attempts = ?5 RETURNING "
                      "cancel_requested",
-                     {id, NowUnixMs() + lease_ms, StateArg(pb::RUNNING),
-                      replica_, static_cast<int64_t>(held->second)});
+                     {lease.id, NowUnixMs() + lease_ms, StateArg(pb::RUNNING),
+                      replica_, static_cast<int64_t>(lease.attempt)});
         MG_RETURN_IF_ERROR(st.status());
         const int rc = st.Step();
         check.held = rc == SQLITE_ROW;
         check.cancel_requested = check.held && st.Int(0) != 0;
         if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
-          return InternalError(std::string("job store: renewing ") + id + ": " +
+          return InternalError("job store: renewing " + lease.id + ": " +
                                sqlite3_errmsg(db_));
         }
       }
@@ -630,7 +624,7 @@ StatusOr<std::vector<LeaseCheck>> SqliteJobStore::Renew(
     return OkStatus();
   }));
   for (const LeaseCheck& c : out) {
-    if (!c.held) held_.erase(c.id);
+    if (!c.held) held_.erase({c.id, c.attempt});
   }
   return out;
 }
@@ -652,7 +646,7 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::RequeueExpired(
         if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
         MG_RETURN_IF_ERROR(WriteRowLocked(r, "1", {}).status());
         r.version += 1;
-        held_.erase(r.job.id());
+        held_.erase({r.job.id(), r.job.attempts()});
       }
       return OkStatus();
     }));

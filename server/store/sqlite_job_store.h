@@ -11,6 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <variant>
 #include <vector>
@@ -35,6 +36,8 @@ class SqliteJobStore : public JobStore {
   StatusOr<std::optional<JobRecord>> InsertAdmitted(
       JobRecord* record, const StoreQuotas& limits) override;
   Status Update(const JobRecord& record) override;
+  Status Update(const JobRecord& record,
+                const BeforeCommit& before_commit) override;
   StatusOr<JobRecord> Get(const std::string& id) override;
   Status Ping() override;
   StatusOr<std::vector<JobRecord>> List(const JobQuery& query) override;
@@ -53,7 +56,7 @@ class SqliteJobStore : public JobStore {
   Status RegisterReplica(int64_t lease_ms) override;
   Status RetireReplica() override { return OkStatus(); }
   StatusOr<std::optional<JobRecord>> Claim(int64_t lease_ms) override;
-  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<std::string>& ids,
+  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<LeaseRef>& leases,
                                           int64_t lease_ms) override;
   StatusOr<std::vector<JobRecord>> RequeueExpired(
       const CrashVerdict& quarantine) override;
@@ -111,8 +114,8 @@ class SqliteJobStore : public JobStore {
   const std::string replica_;
   std::mutex mu_;  // guards db_, held_ and data_version_
   sqlite3* db_;
-  // Jobs this instance claimed and still leases: id -> attempt.
-  std::map<std::string, int> held_;
+  // The (job, attempt) pairs this instance claimed and still leases.
+  std::set<std::pair<std::string, int>> held_;
   int64_t data_version_ = -1;
 
   std::mutex change_mu_;

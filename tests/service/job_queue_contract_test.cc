@@ -7,24 +7,43 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <thread>
 
+#include "server/jobs/attempt_files.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/pg_connection.h"
 #include "server/store/pg_job_store.h"
 #include "server/store/sqlite_job_store.h"
+#include "server/util/job_paths.h"
 #include "tests/service/harness.h"
 #include "tests/service/postgres_server.h"
 
 namespace mg::testing {
 namespace {
 
+namespace fs = std::filesystem;
+using server::AttemptPathsFor;
 using server::JobRecord;
 using server::JobStore;
+using server::PathsFor;
 
 constexpr int64_t kLeaseMs = 60'000;
+
+// Replaces `path` by rename, as every writer of a run's files does.
+void WriteText(const std::string& path, const std::string& text) {
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream(path + ".tmp") << text;
+  fs::rename(path + ".tmp", path);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
 class JobQueueContract : public ::testing::TestWithParam<std::string> {
  protected:
@@ -183,7 +202,7 @@ TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   // The first replica's late commit must not overwrite the new run.
   stale.job.set_state(pb::SUCCEEDED);
   EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
-  auto renewed = a_->Renew({"j"}, kLeaseMs);
+  auto renewed = a_->Renew({{"j", stale.job.attempts()}}, kLeaseMs);
   ASSERT_TRUE(renewed.ok());
   EXPECT_FALSE((*renewed)[0].held);
   JobRecord run = **resumed;
@@ -204,7 +223,7 @@ TEST_P(JobQueueContract, AClaimKeepsACancelThatIsPending) {
   ASSERT_TRUE(back.ok());
   ASSERT_EQ(back->size(), 1u);
   ASSERT_EQ(ClaimId(b_.get()), "j");
-  auto renewed = b_->Renew({"j"}, kLeaseMs);
+  auto renewed = b_->Renew({{"j", 2}}, kLeaseMs);
   ASSERT_TRUE(renewed.ok());
   ASSERT_EQ(renewed->size(), 1u);
   EXPECT_TRUE((*renewed)[0].held);
@@ -329,7 +348,7 @@ TEST_P(JobQueueContract, CancelRequestsReachTheLeaseHolder) {
   ASSERT_TRUE(b_->RequestCancel("j").ok());
   EXPECT_NE(a_->WaitForChange(seen, std::chrono::seconds(5)), seen)
       << "no notification";
-  auto checks = a_->Renew({"j"}, kLeaseMs);
+  auto checks = a_->Renew({{"j", 1}}, kLeaseMs);
   ASSERT_TRUE(checks.ok());
   ASSERT_EQ(checks->size(), 1u);
   EXPECT_TRUE((*checks)[0].held);
@@ -408,6 +427,118 @@ TEST_P(JobQueueContract, TheTenantWithFewerRunningJobsGoesFirst) {
   EXPECT_EQ(ClaimId(b_.get()), "b2");  // A two, B one
   EXPECT_EQ(ClaimId(a_.get()), "a3");  // only A is left
   EXPECT_EQ(ClaimId(a_.get()), "");
+}
+
+TEST_P(JobQueueContract, OneReplicaNeverRunsTwoAttemptsOfAJobAsOne) {
+  // One replica, two workers: the first attempt's lease expired and a
+  // second worker of the same instance claimed the job again while the
+  // first run goes on. Leases and commits are the attempt's own.
+  Queue("j");
+  auto first = a_->Claim(/*lease_ms=*/1);
+  ASSERT_TRUE(first.ok() && first->has_value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(a_->RequeueExpired(Verdict(/*max_crashes=*/3))->size(), 1u);
+  auto second = a_->Claim(kLeaseMs);
+  ASSERT_TRUE(second.ok() && second->has_value());
+  ASSERT_EQ((*second)->job.attempts(), 2);
+
+  auto renewed = a_->Renew({{"j", 1}, {"j", 2}}, kLeaseMs);
+  ASSERT_TRUE(renewed.ok()) << renewed.status().ToString();
+  ASSERT_EQ(renewed->size(), 2u);
+  EXPECT_FALSE((*renewed)[0].held) << "the first attempt's lease is gone";
+  EXPECT_TRUE((*renewed)[1].held);
+  JobRecord stale = **first;
+  stale.job.set_state(pb::FAILED);
+  EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::RUNNING);
+  JobRecord run = **second;
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(a_->Update(run).ok());
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_P(JobQueueContract, BeforeCommitRunsOnlyInsideAHeldLeaseAndRollsBack) {
+  Queue("held");
+  JobRecord run = **a_->Claim(kLeaseMs);
+  run.job.set_state(pb::SUCCEEDED);
+  Status refused = a_->Update(run, [] { return InternalError("disk full"); });
+  EXPECT_EQ(refused.code(), StatusCode::kInternal);
+  EXPECT_EQ(b_->Get("held")->job.state(), pb::RUNNING) << "not rolled back";
+
+  // Taken over: the stale commit fails before its hook runs.
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  JobRecord taken = **b_->Claim(kLeaseMs);
+  ASSERT_EQ(taken.job.id(), "j");
+  int hooks = 0;
+  const auto hook = [&] {
+    ++hooks;
+    return OkStatus();
+  };
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(a_->Update(stale, hook).code(), StatusCode::kAborted);
+  EXPECT_EQ(hooks, 0) << "ran without the lease";
+  taken.job.set_state(pb::SUCCEEDED);
+  EXPECT_TRUE(b_->Update(taken, hook).ok());
+  EXPECT_EQ(hooks, 1);
+  EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_P(JobQueueContract, AStaleAttemptThatEndsLastTouchesNoResults) {
+  // Attempt 1 lost its lease; attempt 2 resumed from its checkpoint and
+  // finished; then attempt 1's run ends too, results and all
+  // (server/jobs/attempt_files.h, as Scheduler::Run drives it).
+  const std::string data = root_ + "/data";
+  const auto one = AttemptPathsFor(data, "j", 1);
+  const auto two = AttemptPathsFor(data, "j", 2);
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  WriteText(PathsFor(data, "j").input + "/0.png", "photo");
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 1).ok());
+  WriteText(one.checkpoint, "step 10");
+  JobRecord run = **b_->Claim(kLeaseMs);
+  ASSERT_EQ(run.job.attempts(), 2);
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 2).ok());
+  EXPECT_EQ(ReadText(two.checkpoint), "step 10") << "did not resume";
+  WriteText(one.checkpoint, "step 20");  // the stale run goes on
+  EXPECT_EQ(ReadText(two.checkpoint), "step 10");
+
+  WriteText(two.output + "/maps.png", "attempt 2");
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(b_->Update(run, [&] {
+                  return server::PromoteOutput(data, "j", 2);
+                }).ok());
+  server::RemoveAttempts(data, "j");
+
+  WriteText(one.output + "/maps.png", "attempt 1");
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(
+      a_->Update(stale, [&] { return server::PromoteOutput(data, "j", 1); })
+          .code(),
+      StatusCode::kAborted);
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_EQ(ReadText(PathsFor(data, "j").output + "/maps.png"), "attempt 2");
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").attempts)) << "left over";
+  EXPECT_TRUE(fs::exists(PathsFor(data, "j").input + "/0.png"));
+}
+
+TEST_P(JobQueueContract, AStaleAttemptKeepsItsFilesUntilANewerOneTookOver) {
+  const std::string data = root_ + "/data";
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 1).ok());
+  // Not claimed again yet: the next attempt resumes from these files.
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "j", 1).progress));
+  ASSERT_EQ(ClaimId(b_.get()), "j");
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 2).ok());
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_FALSE(fs::exists(AttemptPathsFor(data, "j", 1).dir));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "j", 2).progress));
+  // Deleted through another replica: the stale run leaves nothing of it.
+  ASSERT_TRUE(b_->Delete("j").ok());
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").dir));
 }
 
 INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,

@@ -25,22 +25,21 @@ constexpr int kEndless = 1'000'000;
 // step) for 1.5 s.
 constexpr char kLeaseSeconds[] = "12";
 
-// What a run writes, as a comparable value: each file's size and time.
+// What a run writes (its attempt folders, server/util/job_paths.h), as a
+// comparable value: each file's name, size and time.
 std::string FilesOf(const std::string& job_dir) {
   std::string state;
-  for (const char* name : {"checkpoint.pt", "progress", "output"}) {
-    const fs::path p = fs::path(job_dir) / name;
-    std::error_code ec;
-    if (fs::is_directory(p, ec)) {
-      for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
-        state += e.path().string() + "\n";
-      }
-    } else if (fs::exists(p, ec)) {
-      state += p.string() + " " + std::to_string(fs::file_size(p, ec)) + " " +
-               std::to_string(
-                   fs::last_write_time(p, ec).time_since_epoch().count()) +
-               "\n";
+  std::error_code ec;
+  for (const auto& e :
+       fs::recursive_directory_iterator(job_dir + "/attempts", ec)) {
+    std::error_code stat_ec;
+    state += e.path().string();
+    if (e.is_regular_file(stat_ec)) {
+      state +=
+          " " + std::to_string(e.file_size(stat_ec)) + " " +
+          std::to_string(e.last_write_time(stat_ec).time_since_epoch().count());
     }
+    state += "\n";
   }
   return state;
 }

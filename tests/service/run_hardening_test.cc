@@ -65,9 +65,11 @@ class RunHardening : public ::testing::Test {
   // progress however slow the machine is. The cap is only reached when the
   // run never advances (a run here advances within a second on an idle
   // machine); the caller kills regardless and the restart's verdict decides.
-  static bool WaitUntilTheRunAdvanced(const std::string& data,
-                                      const std::string& id) {
-    const std::string path = server::PathsFor(data, id).progress;
+  bool WaitUntilTheRunAdvanced(pb::MaterialGan::Stub* stub,
+                               const std::string& data, const std::string& id) {
+    // The running attempt's folder (server/util/job_paths.h).
+    const std::string path =
+        server::AttemptPathsFor(data, id, Get(stub, id).attempts()).progress;
     const auto give_up =
         std::chrono::steady_clock::now() + std::chrono::seconds(20);
     while (!server::Advanced(server::ReadProgressMark(path))) {
@@ -271,7 +273,7 @@ TEST_F(RunHardening, RunsKilledJustAfterPassingTheMarkAreProgress) {
         << "run " << run << ": " << pb::JobState_Name(last.state()) << " "
         << last.error();
     EXPECT_EQ(last.crashes(), 0) << "run " << run;
-    WaitUntilTheRunAdvanced(data, id);
+    WaitUntilTheRunAdvanced(stub.get(), data, id);
     server.Kill9();
   }
 }
@@ -315,7 +317,7 @@ TEST_F(RunHardening, KillsDuringRefinementAreProgress) {
     // Each run advances within a few refinement steps of its resume. A mark
     // that compared bare step numbers across stages would advance only past
     // the main fit's 3000 steps: many seconds of refinement at 256^2.
-    WaitUntilTheRunAdvanced(data, id);
+    WaitUntilTheRunAdvanced(stub.get(), data, id);
     const int step = Get(stub.get(), id).progress().iteration();
     std::printf("run %d advanced by refinement step %d\n", run, step);
     EXPECT_LT(step, kMainFitSteps)
@@ -366,7 +368,7 @@ TEST_F(RunHardening, ProgressBetweenKillsIsNeverQuarantined) {
     }
     pb::Job last;
     if (run <= kKills && !Finished(stub.get(), id)) {
-      WaitUntilTheRunAdvanced(data, id);
+      WaitUntilTheRunAdvanced(stub.get(), data, id);
       server.Kill9();
       continue;
     }
