@@ -133,6 +133,10 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
   Add(app, "lease-seconds", c.lease_seconds,
       "a running job's lease; a replica silent this long loses its jobs")
       ->check(CLI::Range(1.0, 3600.0));
+  Add(app, "orphan-sweep-seconds", c.orphan_sweep_s,
+      "how often job and attempt folders that no job needs are removed (0: "
+      "only at start-up)")
+      ->check(CLI::Range(0.0, 86400.0));
   Add(app, "readiness-stall-seconds", c.readiness_stall_seconds,
       "/readyz and the API's health status fail while a running job has "
       "sent no progress for this long (or the job store does not answer)")

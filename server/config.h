@@ -65,6 +65,9 @@ struct ServerConfig {
   // Not ready while a running job is quiet this long (server/app/readiness.h):
   // well above a full-size step or a refinement step at 2048^2.
   double readiness_stall_seconds = 600;
+  // How often folders no job needs are removed (server/jobs/orphan_sweep.h);
+  // 0: only at start-up.
+  double orphan_sweep_s = 600;
   bool shared_store() const { return store != "sqlite"; }
   // Run-side hardening (issue 12): poison-job quarantine and admission by
   // cost (server/jobs/admission.h, progress_mark.h).

@@ -72,13 +72,14 @@ foreach(dir ${MG_TEST_DIRS})
   endif()
 endforeach()
 
-# The tenant and quota suites once more with every server on PostgreSQL
-# (MG_TEST_STORE, tests/service/harness.cc): isolation, idempotency keys
-# across tenants and quotas under racing submits hold on both stores.
+# The tenant, quota and orphan-sweep suites once more with every server on
+# PostgreSQL (MG_TEST_STORE, tests/service/harness.cc): isolation,
+# idempotency keys across tenants, quotas under racing submits and the sweep
+# hold on both stores.
 if(TARGET test_service)
   gtest_discover_tests(test_service DISCOVERY_TIMEOUT 60
     TEST_PREFIX "OnPostgres/"
-    TEST_FILTER "Tenants.*:Limits.*:HostileSubmit.*:FairShare.*"
+    TEST_FILTER "Tenants.*:Limits.*:HostileSubmit.*:FairShare.*:OrphanSweep.*"
     PROPERTIES LABELS service ENVIRONMENT MG_TEST_STORE=postgresql
                FAIL_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

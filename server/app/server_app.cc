@@ -6,12 +6,10 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
-#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "core/engine/device.h"
 #include "core/engine/model.h"
@@ -22,6 +20,7 @@
 #include "server/app/connection_limits.h"
 #include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
+#include "server/app/periodic_task.h"
 #include "server/app/readiness.h"
 #include "server/events/event_archive.h"
 #include "server/events/event_hub.h"
@@ -29,6 +28,7 @@
 #include "server/jobs/eta.h"
 #include "server/jobs/eta_calibration.h"
 #include "server/jobs/job_runner.h"
+#include "server/jobs/orphan_sweep.h"
 #include "server/jobs/scheduler.h"
 #include "server/metrics/service_metrics.h"
 #include "server/store/open_job_store.h"
@@ -83,49 +83,31 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(
   return grpc::SslServerCredentials(ssl);
 }
 
-// Deletes finished jobs past the retention period, once a minute.
-class RetentionSweeper {
- public:
-  RetentionSweeper(double hours, JobStore* store, Scheduler* scheduler)
-      : hours_(hours), store_(store), scheduler_(scheduler) {
-    if (hours_ > 0) thread_ = std::thread([this] { Loop(); });
-  }
-  ~RetentionSweeper() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    if (thread_.joinable()) thread_.join();
-  }
-
- private:
-  void Loop() {
-    std::unique_lock<std::mutex> lock(mu_);
-    while (!stop_) {
-      lock.unlock();
-      JobQuery q;
-      q.states = {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED};
-      q.finished_before_ms = NowUnixMs() - static_cast<int64_t>(hours_ * 3.6e6);
-      if (auto expired = store_->List(q); expired.ok()) {
-        for (const JobRecord& r : *expired) {
-          LogJob(spdlog::level::info, r.job.id(), "past retention, deleting");
-          scheduler_->Delete(r.job.id());
-        }
-      }
-      lock.lock();
-      cv_.wait_for(lock, std::chrono::seconds(60), [this] { return stop_; });
+// Deletes finished jobs past the retention period.
+void DeleteExpired(double hours, JobStore* store, Scheduler* scheduler) {
+  JobQuery q;
+  q.states = {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED};
+  q.finished_before_ms = NowUnixMs() - static_cast<int64_t>(hours * 3.6e6);
+  if (auto expired = store->List(q); expired.ok()) {
+    for (const JobRecord& r : *expired) {
+      LogJob(spdlog::level::info, r.job.id(), "past retention, deleting");
+      scheduler->Delete(r.job.id());
     }
   }
+}
 
-  double hours_;
-  JobStore* store_;
-  Scheduler* scheduler_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool stop_ = false;
-  std::thread thread_;
-};
+// Removes what no job needs under DATA/jobs (server/jobs/orphan_sweep.h).
+void SweepJobFolders(JobStore* store, const std::string& data_dir) {
+  const SweepCounts swept = SweepOrphans(
+      store, data_dir,
+      std::chrono::duration_cast<std::chrono::seconds>(kUploadCommitWindow));
+  if (swept.job_folders + swept.attempt_folders > 0) {
+    spdlog::info(
+        "sweep: removed {} job folder(s) of no job and {} attempt "
+        "folder(s)",
+        swept.job_folders, swept.attempt_folders);
+  }
+}
 
 // Every file of the model, not only the generator: latent files and VGG
 // weights change materialgan results too.
@@ -348,7 +330,18 @@ int RunServer(const ServerConfig& config) {
     }
   }
   scheduler.Start();
-  RetentionSweeper retention(config.retention_hours, store.get(), &scheduler);
+  std::optional<PeriodicTask> retention, orphan_sweep;
+  if (config.retention_hours > 0) {
+    retention.emplace(std::chrono::minutes(1), [&] {
+      DeleteExpired(config.retention_hours, store.get(), &scheduler);
+    });
+  }
+  if (config.orphan_sweep_s > 0) {
+    orphan_sweep.emplace(
+        std::chrono::milliseconds(
+            static_cast<int64_t>(config.orphan_sweep_s * 1000)),
+        [&] { SweepJobFolders(store.get(), config.data_dir); });
+  }
   serving = true;
   spdlog::info(
       "mgserver {} listening on {} (port {}), metrics on {}, data {}, {} "

@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <filesystem>
+#include <limits>
 
 #include "core/engine/optim/fit_checkpoint.h"
 #include "server/events/event_hub.h"
@@ -60,7 +62,14 @@ Status PrepareAttempt(const std::string& data_dir, const std::string& id,
                       int attempt) {
   const AttemptPaths paths = AttemptPathsFor(data_dir, id, attempt);
   RemoveTree(paths.dir);  // a claim never reuses an attempt's number
-  MG_RETURN_IF_ERROR(MakeDirs(paths.dir));
+  // Never the job folder itself: one deleted meanwhile stays gone.
+  std::error_code ec;
+  fs::create_directory(PathsFor(data_dir, id).attempts, ec);
+  if (!ec) fs::create_directory(paths.dir, ec);
+  if (ec) {
+    return NotFoundError("cannot make " + paths.dir + ": " + ec.message() +
+                         " (the job was deleted?)");
+  }
   ProgressMark mark;
   if (std::optional<int> from =
           NewestStartedAttempt(data_dir, id, attempt - 1)) {
@@ -92,6 +101,30 @@ void RemoveAttempts(const std::string& data_dir, const std::string& id) {
   const AttemptPaths legacy = AttemptPathsFor(data_dir, id, 0);
   RemoveFitCheckpoints(legacy.checkpoint);
   RemoveTree(legacy.progress);
+}
+
+int RemoveSupersededAttempts(const std::string& data_dir, const JobRecord& r) {
+  const std::string& id = r.job.id();
+  const int keep_from =
+      IsTerminal(r.job.state())
+          ? std::numeric_limits<int>::max()
+          : NewestStartedAttempt(data_dir, id, r.job.attempts()).value_or(0);
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& entry :
+       fs::directory_iterator(PathsFor(data_dir, id).attempts, ec)) {
+    int attempt = 0;
+    const std::string name = entry.path().filename().string();
+    const auto [end, err] =
+        std::from_chars(name.data(), name.data() + name.size(), attempt);
+    if (err != std::errc() || end != name.data() + name.size()) continue;
+    // Newer than `r` too: a claim since it was read may have started one.
+    if (attempt >= keep_from) continue;
+    RemoveTree(entry.path().string());
+    ++removed;
+  }
+  if (IsTerminal(r.job.state())) RemoveAttempts(data_dir, id);
+  return removed;
 }
 
 void EndStaleAttempt(JobStore* store, const std::string& data_dir,

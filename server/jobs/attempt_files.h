@@ -23,6 +23,8 @@ std::optional<int> NewestStartedAttempt(const std::string& data_dir,
 // started attempt left: its checkpoints as hard links (a stale run still
 // going replaces its own files by rename, never these) and its progress
 // mark, which then records this run's start (BeginRun, progress_mark.h).
+// NOT_FOUND when the job's folder is gone (deleted meanwhile): it is never
+// made again.
 Status PrepareAttempt(const std::string& data_dir, const std::string& id,
                       int attempt);
 
@@ -41,6 +43,11 @@ int64_t BytesAfterCommit(const std::string& data_dir, const std::string& id,
 // Removes every attempt folder of a job, and the checkpoints and mark of
 // attempt 0: once the job has ended nothing resumes from them.
 void RemoveAttempts(const std::string& data_dir, const std::string& id);
+
+// Removes the attempt folders of `r` that nothing resumes from: all once
+// the job has ended, else those older than its newest started attempt.
+// Returns how many it removed.
+int RemoveSupersededAttempts(const std::string& data_dir, const JobRecord& r);
 
 // What a run that lost its lease leaves when it ends, by what `store` says
 // of the job now: nothing of the job when it is gone (deleted through any

@@ -15,6 +15,7 @@
 #include "server/jobs/job_error_code.h"
 #include "server/jobs/job_options.h"
 #include "server/jobs/job_progress.h"
+#include "server/jobs/orphan_sweep.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/quotas.h"
 #include "server/util/clock.h"
@@ -73,19 +74,14 @@ Status Scheduler::Recover() {
   // commit, so only old ones are orphans there.
   const bool shared = config_.shared_store();
   RemoveTree(StagingRoot(config_.data_dir, shared ? config_.replica : ""));
-  const auto orphan_age =
-      shared ? std::chrono::hours(1) : std::chrono::hours(0);
-  std::error_code ec;
-  for (const auto& entry :
-       fs::directory_iterator(config_.data_dir + "/jobs", ec)) {
-    auto age = fs::file_time_type::clock::now() -
-               fs::last_write_time(entry.path(), ec);
-    if (ec || age < orphan_age) continue;
-    if (store_->Get(entry.path().filename().string()).status().code() ==
-        StatusCode::kNotFound) {
-      spdlog::warn("removing {}: no committed job", entry.path().string());
-      RemoveTree(entry.path().string());
-    }
+  const SweepCounts swept =
+      SweepOrphans(store_, config_.data_dir,
+                   shared ? std::chrono::duration_cast<std::chrono::seconds>(
+                                kUploadCommitWindow)
+                          : std::chrono::seconds(0));
+  if (swept.job_folders + swept.attempt_folders > 0) {
+    spdlog::info("removed {} job folder(s) of no job and {} attempt folder(s)",
+                 swept.job_folders, swept.attempt_folders);
   }
   // Runs of dead servers (this one's previous process included: the store's
   // RegisterReplica ended its leases); live replicas' runs are left alone.
@@ -258,7 +254,10 @@ StatusOr<JobRecord> Scheduler::Cancel(const std::string& id) {
 
 Status Scheduler::Delete(const std::string& id) {
   std::unique_lock<std::mutex> lock(mu_);
-  MG_ASSIGN_OR_RETURN(JobRecord r, store_->Get(id));
+  MG_RETURN_IF_ERROR(store_->Get(id).status());
+  // The record first: a run anywhere can no longer commit, and ends by
+  // removing what it wrote (EndStaleAttempt) if it outlives the files.
+  MG_RETURN_IF_ERROR(store_->Delete(id));
   if (const auto runs = RunsOfLocked(id); !runs.empty()) {
     // The worker removes the files once the engine has let go of them.
     for (const auto& run : runs) {
@@ -268,11 +267,10 @@ Status Scheduler::Delete(const std::string& id) {
     }
   } else {
     ForgetQueuedLocked(id);
-    // A run on another replica stops at its next renewal: the record and
-    // with it the lease are gone.
+    // A run on another replica stops at its next renewal, which the
+    // store's notification of the delete brings forward.
     RemoveJobFiles(id);
   }
-  MG_RETURN_IF_ERROR(store_->Delete(id));
   hub_->Forget(id);
   LogJob(spdlog::level::info, id, "deleted");
   lock.unlock();

@@ -366,7 +366,11 @@ StatusOr<std::vector<JobRecord>> PgJobStore::List(const JobQuery& q) {
 Status PgJobStore::Delete(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
   ForgetJob(&held_, id);
-  return db_->Exec("DELETE FROM jobs WHERE id = $1", {{id}}).status();
+  MG_RETURN_IF_ERROR(
+      db_->Exec("DELETE FROM jobs WHERE id = $1", {{id}}).status());
+  // A replica running the job renews at once, finds its lease gone and
+  // stops the run (server/jobs/lease_keeper.h).
+  return db_->Exec("SELECT pg_notify($1, $2)", {{kChannel}, {id}}).status();
 }
 
 StatusOr<std::map<pb::JobState, int64_t>> PgJobStore::CountByState(

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "server/jobs/attempt_files.h"
+#include "server/jobs/orphan_sweep.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/pg_connection.h"
@@ -526,6 +527,7 @@ TEST_P(JobQueueContract, AStaleAttemptKeepsItsFilesUntilANewerOneTookOver) {
   const std::string data = root_ + "/data";
   JobRecord stale, requeued;
   ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  WriteText(PathsFor(data, "j").input + "/0.png", "photo");
   ASSERT_TRUE(server::PrepareAttempt(data, "j", 1).ok());
   // Not claimed again yet: the next attempt resumes from these files.
   server::EndStaleAttempt(a_.get(), data, "j", 1);
@@ -535,10 +537,49 @@ TEST_P(JobQueueContract, AStaleAttemptKeepsItsFilesUntilANewerOneTookOver) {
   server::EndStaleAttempt(a_.get(), data, "j", 1);
   EXPECT_FALSE(fs::exists(AttemptPathsFor(data, "j", 1).dir));
   EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "j", 2).progress));
-  // Deleted through another replica: the stale run leaves nothing of it.
+  // Deleted through another replica: the stale run leaves nothing of it,
+  // and a run that had yet to start makes no folder again.
   ASSERT_TRUE(b_->Delete("j").ok());
   server::EndStaleAttempt(a_.get(), data, "j", 1);
   EXPECT_FALSE(fs::exists(PathsFor(data, "j").dir));
+  EXPECT_EQ(server::PrepareAttempt(data, "j", 3).code(), StatusCode::kNotFound);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").dir));
+}
+
+TEST_P(JobQueueContract, TheSweepRemovesOnlyWhatNoJobNeeds) {
+  const std::string data = root_ + "/data";
+  const auto old = fs::file_time_type::clock::now() - std::chrono::hours(2);
+  WriteText(PathsFor(data, "ghost").input + "/0.png", "photo");
+  fs::last_write_time(PathsFor(data, "ghost").dir, old);
+  WriteText(PathsFor(data, "uploading").input + "/0.png", "photo");
+  // Ended: its results stay, a stale run's late checkpoint goes.
+  Queue("done");
+  JobRecord done = **a_->Claim(kLeaseMs);
+  done.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(a_->Update(done).ok());
+  WriteText(PathsFor(data, "done").output + "/dif.png", "maps");
+  WriteText(AttemptPathsFor(data, "done", 1).checkpoint, "late");
+  // Running as attempt 2, which has started: attempt 1 is superseded; an
+  // attempt 3 claimed since the sweep read the row stays.
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("live", &stale, &requeued));
+  WriteText(PathsFor(data, "live").input + "/0.png", "photo");
+  ASSERT_TRUE(server::PrepareAttempt(data, "live", 1).ok());
+  ASSERT_EQ(ClaimId(b_.get()), "live");
+  ASSERT_TRUE(server::PrepareAttempt(data, "live", 2).ok());
+  ASSERT_TRUE(fs::create_directories(AttemptPathsFor(data, "live", 3).dir));
+
+  const server::SweepCounts swept =
+      server::SweepOrphans(b_.get(), data, std::chrono::minutes(10));
+  EXPECT_EQ(swept.job_folders, 1);
+  EXPECT_EQ(swept.attempt_folders, 2);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "ghost").dir));
+  EXPECT_TRUE(fs::exists(PathsFor(data, "uploading").input)) << "too young";
+  EXPECT_EQ(ReadText(PathsFor(data, "done").output + "/dif.png"), "maps");
+  EXPECT_FALSE(fs::exists(PathsFor(data, "done").attempts));
+  EXPECT_FALSE(fs::exists(AttemptPathsFor(data, "live", 1).dir));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "live", 2).progress));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "live", 3).dir));
 }
 
 INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,

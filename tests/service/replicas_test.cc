@@ -256,6 +256,40 @@ TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
   EXPECT_EQ(final_state, pb::CANCELLED);
 }
 
+TEST_F(Replicas, ADeleteThroughOneReplicaStopsTheRunOnAnotherAndLeavesNothing) {
+  // At the default lease: the delete travels by notification, not by a
+  // renewal every 10 s.
+  ServerProcess* a = StartReplica("a", "");
+  StartReplica("b", "");
+  pb::Job job = Submit(a, kEndless, 1);
+  pb::Job running;
+  ASSERT_TRUE(
+      WaitForState(a->Stub().get(), job.id(), pb::RUNNING, 30, &running));
+  ServerProcess* runner = ByName(running.replica());
+  ServerProcess* other = ByName(running.replica() == "a" ? "b" : "a");
+  ASSERT_TRUE(runner && other);
+  const auto t0 = std::chrono::steady_clock::now();
+  ClientResult deleted = Client(other, {"delete", job.id()});
+  ASSERT_EQ(deleted.exit_code, 0) << deleted.err;
+  // The renewal finds the lease gone, or the run's next write finds its
+  // folder gone and its outcome finds no job to commit to.
+  const auto stopped = [&] {
+    const std::string log = Slurp(runner->log_path());
+    return log.find("lease lost: stopping the run") != std::string::npos ||
+           log.find("cannot record outcome") != std::string::npos;
+  };
+  while (!stopped() &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(8)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  // The margin as for a cancel; a renewal-paced stop would take 10 s.
+  EXPECT_TRUE(stopped()) << runner->log_path();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+  // A run that stopped has let go of its folder (EndStaleAttempt).
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  EXPECT_FALSE(fs::exists(root_ + "/data/jobs/" + job.id()));
+}
+
 TEST_F(Replicas, ThreeReplicasRunEveryJobExactlyOnce) {
   std::vector<ServerProcess*> replicas = {StartReplica("a"), StartReplica("b"),
                                           StartReplica("c")};
