@@ -130,6 +130,10 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
       "shared by replicas");
   Add(app, "replica", c.replica,
       "this server's name among replicas (default: host name + pid)");
+  Add(app, "store-connections", c.store_connections,
+      "PostgreSQL connections for the job store's calls (with --store "
+      "postgresql://...)")
+      ->check(CLI::Range(1, 64));
   Add(app, "lease-seconds", c.lease_seconds,
       "a running job's lease; a replica silent this long loses its jobs")
       ->check(CLI::Range(1.0, 3600.0));

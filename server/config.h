@@ -62,6 +62,9 @@ struct ServerConfig {
   std::string store = "sqlite";
   std::string replica;        // empty: host name + process id
   double lease_seconds = 30;  // a replica renews its leases every third
+  // PostgreSQL connections for the store's calls (server/store/pg_pool.h),
+  // besides one for the metrics leadership and one listening.
+  int store_connections = 4;
   // Not ready while a running job is quiet this long (server/app/readiness.h):
   // well above a full-size step or a refinement step at 2048^2.
   double readiness_stall_seconds = 600;

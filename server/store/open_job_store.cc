@@ -15,8 +15,9 @@ StatusOr<std::unique_ptr<JobStore>> OpenJobStore(const ServerConfig& config) {
     MG_RETURN_IF_ERROR(sqlite->RegisterReplica(lease_ms));
     return std::unique_ptr<JobStore>(std::move(sqlite));
   }
-  MG_ASSIGN_OR_RETURN(std::unique_ptr<PgJobStore> pg,
-                      PgJobStore::Open(config.store, config.replica));
+  MG_ASSIGN_OR_RETURN(
+      std::unique_ptr<PgJobStore> pg,
+      PgJobStore::Open(config.store, config.replica, config.store_connections));
   MG_RETURN_IF_ERROR(pg->RegisterReplica(lease_ms));
   spdlog::info("job store {} shared; this replica is {}",
                RedactedUrl(config.store), config.replica);

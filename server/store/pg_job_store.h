@@ -15,15 +15,19 @@
 
 #include "server/store/job_store.h"
 #include "server/store/pg_connection.h"
+#include "server/store/pg_pool.h"
 
 namespace mg::server {
 
 class PgJobStore : public JobStore {
  public:
-  // Connects to `url`, migrates the schema and starts listening for
-  // changes other replicas announce.
-  static StatusOr<std::unique_ptr<PgJobStore>> Open(const std::string& url,
-                                                    std::string replica);
+  // Connects to `url` (a pool of `connections` for the store's calls, one
+  // for the metrics leadership, one listening), migrates the schema and
+  // starts listening for changes other replicas announce.
+  static constexpr int kDefaultConnections = 4;
+  static StatusOr<std::unique_ptr<PgJobStore>> Open(
+      const std::string& url, std::string replica,
+      int connections = kDefaultConnections);
   ~PgJobStore() override;
 
   Status Insert(JobRecord* record) override;
@@ -64,23 +68,32 @@ class PgJobStore : public JobStore {
   StatusOr<bool> HoldMetricsLeadership() override;
 
  private:
-  PgJobStore(std::unique_ptr<PgConnection> db,
+  PgJobStore(std::unique_ptr<PgPool> pool, std::unique_ptr<PgConnection> leader,
              std::unique_ptr<PgConnection> listener, std::string replica);
   Status Migrate();
-  Status InsertLocked(JobRecord* record);  // with mu_ held
+  Status InsertRow(PgConnection* db, JobRecord* record);
   StatusOr<std::vector<JobRecord>> Query(const std::string& sql,
                                          const std::vector<PgParam>& params);
   StatusOr<std::optional<JobRecord>> QueryFirst(
       const std::string& sql, const std::vector<PgParam>& params);
   // Writes the record's columns where `condition` holds (after `id = $1`).
-  StatusOr<int64_t> WriteRow(const JobRecord& r, const std::string& condition,
+  StatusOr<int64_t> WriteRow(PgConnection* db, const JobRecord& r,
+                             const std::string& condition,
                              std::vector<PgParam> extra);
+  // held_, under held_mu_: whether this replica holds an attempt of `id`,
+  // or `lease`; and forgetting `lease`.
+  bool Holds(const std::string& id);
+  bool Holds(const LeaseRef& lease);
+  void Release(const LeaseRef& lease);
   void ListenLoop();
   void Announce();  // bumps the generation: watchers re-read
 
   const std::string replica_;
-  std::mutex mu_;  // guards db_ and held_
-  std::unique_ptr<PgConnection> db_;
+  std::unique_ptr<PgPool> pool_;
+  // The metrics leadership is a session lock: it needs one connection.
+  std::mutex leader_mu_;
+  std::unique_ptr<PgConnection> leader_;
+  std::mutex held_mu_;
   // The (job, attempt) pairs this replica claimed and still leases.
   std::set<std::pair<std::string, int>> held_;
 

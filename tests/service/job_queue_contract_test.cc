@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -19,6 +20,7 @@
 #include "server/store/pg_connection.h"
 #include "server/store/pg_job_store.h"
 #include "server/store/sqlite_job_store.h"
+#include "server/util/error_reason.h"
 #include "server/util/job_paths.h"
 #include "tests/service/harness.h"
 #include "tests/service/postgres_server.h"
@@ -586,8 +588,9 @@ INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,
                          ::testing::Values("sqlite", "postgresql"));
 
 // PostgreSQL alone: the embedded store's file lock already excludes a
-// second server (SqliteJobStore::RegisterReplica).
-class PgReplicaNames : public ::testing::Test {
+// second server (SqliteJobStore::RegisterReplica), and its one connection
+// is the file's single writer anyway.
+class PgStore : public ::testing::Test {
  protected:
   void SetUp() override {
     MG_REQUIRE_POSTGRES(pg_);
@@ -602,7 +605,7 @@ class PgReplicaNames : public ::testing::Test {
   std::string url_;
 };
 
-TEST_F(PgReplicaNames, ALiveReplicaNameIsRefused) {
+TEST_F(PgStore, ALiveReplicaNameIsRefused) {
   auto a = OpenStore("replica-a");
   ASSERT_TRUE(a);
   ASSERT_TRUE(a->RegisterReplica(kLeaseMs).ok());
@@ -613,6 +616,156 @@ TEST_F(PgReplicaNames, ALiveReplicaNameIsRefused) {
   EXPECT_NE(s.message().find("replica-a"), std::string::npos) << s.message();
   ASSERT_TRUE(a->RetireReplica().ok());
   EXPECT_TRUE(twin->RegisterReplica(kLeaseMs).ok());
+}
+
+TEST_F(PgStore, TenantCountersStayExactThroughEveryChange) {
+  // Admission reads per-tenant counter rows (migration 3), kept by a
+  // trigger: after each kind of change they match a count of the jobs.
+  auto a = OpenStore("replica-a");
+  auto b = OpenStore("replica-b");
+  auto db = server::PgConnection::Open(url_);
+  ASSERT_TRUE(a && b && db.ok());
+  const auto mismatches = [&] {
+    auto rows = (*db)->Exec(
+        "SELECT (SELECT COUNT(*) FROM tenant_counts c LEFT JOIN (SELECT "
+        "tenant, COUNT(*) FILTER (WHERE state = 1) AS q, COUNT(*) FILTER "
+        "(WHERE state IN (1, 2)) AS n, SUM(stored_bytes) AS b FROM jobs GROUP "
+        "BY tenant) j USING (tenant) WHERE c.queued <> COALESCE(j.q, 0) OR "
+        "c.active <> COALESCE(j.n, 0) OR c.stored_bytes <> COALESCE(j.b, 0)) "
+        "+ (SELECT COUNT(*) FROM jobs WHERE tenant NOT IN (SELECT tenant FROM "
+        "tenant_counts))");
+    EXPECT_TRUE(rows.ok()) << rows.status().ToString();
+    return rows.ok() ? rows->Int(0, 0) : -1;
+  };
+  const auto queue = [&](const std::string& id, const std::string& tenant) {
+    JobRecord r;
+    r.job.set_id(id);
+    r.job.set_state(pb::QUEUED);
+    r.tenant = tenant;
+    r.stored_bytes = 100;
+    auto admitted = a->InsertAdmitted(&r, {});
+    ASSERT_TRUE(admitted.ok()) << admitted.status().ToString();
+  };
+  for (const char* id : {"a1", "a2", "a3"}) queue(id, "A");
+  queue("b1", "B");
+  EXPECT_EQ(mismatches(), 0) << "after inserts";
+  JobRecord run = **a->Claim(kLeaseMs);
+  run.job.set_state(pb::SUCCEEDED);
+  run.stored_bytes = 900;
+  ASSERT_TRUE(a->Update(run).ok());
+  EXPECT_EQ(mismatches(), 0) << "after a claim and a commit with results";
+  ASSERT_TRUE(b->Claim(/*lease_ms=*/1)->has_value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(a->RequeueExpired([](JobRecord*) { return false; })->size(), 1u);
+  EXPECT_EQ(mismatches(), 0) << "after a requeue";
+  JobRecord queued = *a->Get("a3");
+  queued.job.set_state(pb::CANCELLED);
+  ASSERT_TRUE(b->Update(queued).ok());
+  ASSERT_TRUE(b->Delete("a2").ok());
+  EXPECT_EQ(mismatches(), 0) << "after a cancel and a delete";
+
+  // A has no active job left (a1 done, a2 gone, a3 cancelled; the claim
+  // that expired was B's) and 1000 bytes: read from the counters.
+  server::StoreQuotas limits;
+  limits.tenant_max_active = 1;
+  limits.tenant_max_bytes = 1200;
+  JobRecord fits;
+  fits.job.set_id("a4");
+  fits.job.set_state(pb::QUEUED);
+  fits.tenant = "A";
+  fits.stored_bytes = 200;
+  EXPECT_TRUE(a->InsertAdmitted(&fits, limits).ok());
+  JobRecord over = fits;
+  over.job.set_id("a5");
+  over.stored_bytes = 0;
+  EXPECT_EQ(server::DetailOf(a->InsertAdmitted(&over, limits).status()).reason,
+            server::Reason::kTenantQuota);
+  over.job.set_state(pb::SUCCEEDED);  // a cache hit: its bytes alone count
+  over.stored_bytes = 1;
+  EXPECT_EQ(server::DetailOf(a->InsertAdmitted(&over, limits).status()).reason,
+            server::Reason::kTenantStorageQuota);
+  EXPECT_EQ(*a->StoredBytes("A"), 1200);
+}
+
+TEST_F(PgStore, QuotasHoldForSubmitsRacingThroughReplicas) {
+  std::vector<std::unique_ptr<server::PgJobStore>> replicas;
+  for (const char* name : {"replica-a", "replica-b", "replica-c"}) {
+    replicas.push_back(OpenStore(name));
+    ASSERT_TRUE(replicas.back());
+  }
+  server::StoreQuotas limits;
+  limits.queue_limit = 5;
+  limits.tenant_max_active = 3;
+  std::atomic<int> committed{0}, refused{0};
+  std::map<std::string, std::atomic<int>> per_tenant;
+  per_tenant["alice"] = 0;
+  per_tenant["bob"] = 0;
+  std::atomic<bool> go{false};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 18; ++i) {
+    threads.emplace_back([&, i] {
+      while (!go) std::this_thread::yield();
+      JobRecord r;
+      r.job.set_id("job" + std::to_string(i));
+      r.job.set_state(pb::QUEUED);
+      r.tenant = i % 2 ? "alice" : "bob";
+      auto got = replicas[i % 3]->InsertAdmitted(&r, limits);
+      if (got.ok()) {
+        ++committed;
+        ++per_tenant[r.tenant];
+      } else if (got.status().code() == StatusCode::kResourceExhausted) {
+        ++refused;
+      }
+    });
+  }
+  go = true;
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(committed, 5);
+  EXPECT_EQ(refused, 13);
+  EXPECT_LE(per_tenant["alice"], 3);
+  EXPECT_LE(per_tenant["bob"], 3);
+  auto counts = replicas[0]->CountByState("");
+  ASSERT_TRUE(counts.ok());
+  EXPECT_EQ((*counts)[pb::QUEUED], 5);
+}
+
+TEST_F(PgStore, ACallInProgressHoldsUpNoOther) {
+  // The store's calls share a pool of connections (server/store/pg_pool.h):
+  // a commit that waits (promoting a large result to a slow disk) holds
+  // one connection, not every call of the replica.
+  auto a = OpenStore("replica-a");
+  ASSERT_TRUE(a);
+  for (const char* id : {"slow", "other"}) {
+    JobRecord r;
+    r.job.set_id(id);
+    r.job.set_state(pb::QUEUED);
+    r.tenant = "t";
+    ASSERT_TRUE(a->Insert(&r).ok());
+  }
+  JobRecord run = **a->Claim(kLeaseMs);
+  ASSERT_EQ(run.job.id(), "slow");
+  run.job.set_state(pb::SUCCEEDED);
+  std::atomic<bool> waiting{false}, answered{false}, answered_in_time{false};
+  std::thread commit([&] {
+    EXPECT_TRUE(a->Update(run, [&] {
+                   waiting = true;
+                   const auto give_up = std::chrono::steady_clock::now() +
+                                        std::chrono::seconds(10);
+                   while (!answered &&
+                          std::chrono::steady_clock::now() < give_up) {
+                     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+                   }
+                   answered_in_time = answered.load();
+                   return OkStatus();
+                 }).ok());
+  });
+  while (!waiting) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(a->Get("other")->job.state(), pb::QUEUED);
+  EXPECT_TRUE(a->Ping().ok());
+  answered = true;
+  commit.join();
+  EXPECT_TRUE(answered_in_time) << "the other calls waited for the commit";
+  EXPECT_EQ(a->Get("slow")->job.state(), pb::SUCCEEDED);
 }
 
 }  // namespace
