@@ -78,6 +78,50 @@ Status UpdateRefused(const JobRecord& r, bool exists, bool run,
                       "another request changed it); read it again");
 }
 
+std::string FairShareNextSql(const std::function<std::string(int)>& placeholder,
+                             int queued, int running) {
+  return "SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE "
+         "state = " +
+         placeholder(queued) +
+         " GROUP BY tenant) AS q LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM "
+         "jobs WHERE state = " +
+         placeholder(running) +
+         " GROUP BY tenant) AS r ON r.tenant = q.tenant LEFT JOIN "
+         "tenant_shares AS t ON t.tenant = q.tenant ORDER BY COALESCE(r.n, 0), "
+         "COALESCE(t.last_served, 0), q.seq LIMIT 1";
+}
+
+std::string MarkServedSql(const std::function<std::string(int)>& placeholder,
+                          int tenant) {
+  return "INSERT INTO tenant_shares (tenant, last_served) VALUES (" +
+         placeholder(tenant) +
+         ", (SELECT COALESCE(MAX(last_served), 0) + 1 FROM tenant_shares)) ON "
+         "CONFLICT (tenant) DO UPDATE SET last_served = excluded.last_served";
+}
+
+void MarkClaimed(JobRecord* r, const std::string& replica, int64_t now_ms) {
+  r->job.set_state(pb::RUNNING);
+  r->job.set_replica(replica);
+  r->job.set_attempts(r->job.attempts() + 1);
+  r->job.set_started_unix_ms(now_ms);
+  r->job.set_updated_unix_ms(now_ms);
+}
+
+void Requeue(JobRecord* r, const JobStore::CrashVerdict& quarantine) {
+  r->job.clear_replica();
+  if (!quarantine(r)) r->job.set_state(pb::QUEUED);
+}
+
+Status ReadEvent(const std::string& id, int64_t seq, const std::string& bytes,
+                 pb::JobEvent* e) {
+  if (!e->ParseFromString(bytes)) {
+    return DataLossError("job store: unreadable event " + std::to_string(seq) +
+                         " of job " + id);
+  }
+  e->set_seq(seq);
+  return OkStatus();
+}
+
 SqlStatement ListStatement(const JobQuery& q,
                            const std::function<std::string(int)>& placeholder) {
   SqlStatement st;

@@ -66,6 +66,27 @@ SqlStatement UpdateCondition(
 Status UpdateRefused(const JobRecord& r, bool exists, bool run,
                      const std::string& holder, int64_t holder_attempt);
 
+// The seq of the job a claim takes, parameters `queued` and `running`
+// holding those states: the oldest queued job of the tenant with the fewest
+// running jobs; between tenants with as many, the one served least recently
+// (with one worker that is every claim after a job ends: 0 running against
+// 0).
+std::string FairShareNextSql(const std::function<std::string(int)>& placeholder,
+                             int queued, int running);
+// Marks the tenant in parameter `tenant` served by the latest claim.
+std::string MarkServedSql(const std::function<std::string(int)>& placeholder,
+                          int tenant);
+// A record as its claim leaves it: RUNNING on `replica`, one attempt more,
+// started at `now_ms`.
+void MarkClaimed(JobRecord* r, const std::string& replica, int64_t now_ms);
+// A record whose lease expired: back to QUEUED unless `quarantine` ended it
+// (JobStore::RequeueExpired), on no replica.
+void Requeue(JobRecord* r, const JobStore::CrashVerdict& quarantine);
+// Event `seq` of job `id` from its stored bytes; DATA_LOSS naming it when
+// they do not parse.
+Status ReadEvent(const std::string& id, int64_t seq, const std::string& bytes,
+                 pb::JobEvent* e);
+
 // The SELECT of JobStore::List; `placeholder(n)` spells parameter n
 // ("?1" in SQLite, "$1" in PostgreSQL).
 SqlStatement ListStatement(const JobQuery& q,

@@ -118,18 +118,7 @@ constexpr int64_t kMetricsLeaderLock = kMigrationLock + 2;
 // Claims choose among tenants: one at a time cluster-wide, so that two
 // replicas never both see a tenant with no running job.
 constexpr int64_t kClaimLock = kMigrationLock + 3;
-// The job a claim takes ($1 QUEUED, $2 RUNNING): the oldest queued job of
-// the tenant with the fewest running jobs; between tenants with as many,
-// the one served least recently (with one worker that is every claim after
-// a job ends: 0 running against 0).
-constexpr char kFairShareNext[] = R"sql(
-SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE state = $1
-                   GROUP BY tenant) AS q
-LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM jobs WHERE state = $2
-           GROUP BY tenant) AS r ON r.tenant = q.tenant
-LEFT JOIN tenant_shares AS t ON t.tenant = q.tenant
-ORDER BY COALESCE(r.n, 0), COALESCE(t.last_served, 0), q.seq LIMIT 1
-)sql";
+std::string Placeholder(int n) { return "$" + std::to_string(n); }
 constexpr auto kListenPoll = std::chrono::milliseconds(250);
 
 // Row `i` of a SELECT of kRecordColumns.
@@ -380,14 +369,13 @@ Status PgJobStore::Update(const JobRecord& r,
   PgPool::Lease db = pool_->Acquire();
   const std::string& id = r.job.id();
   const bool run = Holds(id);
-  const auto placeholder = [](int n) { return "$" + std::to_string(n); };
   // The checked row stays locked until the commit: no claim or requeue
   // takes the job while before_commit runs. The write comes after it, so
   // that the tenant's counter row (migration 3) is locked only briefly.
   auto write = [&]() -> Status {
     Transaction tx(db.get());
     MG_RETURN_IF_ERROR(tx.Begin());
-    SqlStatement check = UpdateCondition(r, run, replica_, 2, placeholder);
+    SqlStatement check = UpdateCondition(r, run, replica_, 2, Placeholder);
     std::vector<PgParam> params = PgParams(check.args);
     params.insert(params.begin(), {id});
     MG_ASSIGN_OR_RETURN(PgRows fenced,
@@ -403,7 +391,7 @@ Status PgJobStore::Update(const JobRecord& r,
                            exists ? now.Int(0, 1) : 0);
     }
     if (before_commit) MG_RETURN_IF_ERROR(before_commit());
-    SqlStatement fence = UpdateCondition(r, run, replica_, 10, placeholder);
+    SqlStatement fence = UpdateCondition(r, run, replica_, 10, Placeholder);
     MG_RETURN_IF_ERROR(
         WriteRow(db.get(), r, fence.sql, PgParams(fence.args)).status());
     MG_RETURN_IF_ERROR(
@@ -427,8 +415,7 @@ StatusOr<JobRecord> PgJobStore::Get(const std::string& id) {
 }
 
 StatusOr<std::vector<JobRecord>> PgJobStore::List(const JobQuery& q) {
-  SqlStatement st =
-      ListStatement(q, [](int n) { return "$" + std::to_string(n); });
+  SqlStatement st = ListStatement(q, Placeholder);
   return Query(st.sql, PgParams(st.args));
 }
 
@@ -536,16 +523,13 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
   MG_ASSIGN_OR_RETURN(
       PgRows rows,
       db->Exec(std::string("SELECT ") + kRecordColumns +
-                   " FROM jobs WHERE seq = (" + kFairShareNext + ") FOR UPDATE",
+                   " FROM jobs WHERE seq = (" +
+                   FairShareNextSql(Placeholder, 1, 2) + ") FOR UPDATE",
                {State(pb::QUEUED), State(pb::RUNNING)}));
   if (rows.size() == 0) return std::optional<JobRecord>();
   JobRecord r;
   MG_RETURN_IF_ERROR(ReadRecord(rows, 0, &r));
-  r.job.set_state(pb::RUNNING);
-  r.job.set_replica(replica_);
-  r.job.set_attempts(r.job.attempts() + 1);
-  r.job.set_started_unix_ms(NowUnixMs());
-  r.job.set_updated_unix_ms(r.job.started_unix_ms());
+  MarkClaimed(&r, replica_, NowUnixMs());
   MG_ASSIGN_OR_RETURN(
       PgRows claimed,
       // A cancel asked of an earlier attempt stays pending: this run's
@@ -563,12 +547,7 @@ StatusOr<std::optional<JobRecord>> PgJobStore::Claim(int64_t lease_ms) {
                 PgInt(r.job.updated_unix_ms())}));
   r.version = claimed.Int(0, 0);
   MG_RETURN_IF_ERROR(
-      db->Exec("INSERT INTO tenant_shares (tenant, last_served) VALUES ($1, "
-               "(SELECT COALESCE(MAX(last_served), 0) + 1 FROM "
-               "tenant_shares)) ON CONFLICT (tenant) DO UPDATE SET "
-               "last_served = EXCLUDED.last_served",
-               {{r.tenant}})
-          .status());
+      db->Exec(MarkServedSql(Placeholder, 1), {{r.tenant}}).status());
   MG_RETURN_IF_ERROR(tx.Commit());
   {
     std::lock_guard<std::mutex> held_lock(held_mu_);
@@ -624,8 +603,7 @@ StatusOr<std::vector<JobRecord>> PgJobStore::RequeueExpired(
   for (int i = 0; i < rows.size(); ++i) {
     JobRecord& r = changed[i];
     MG_RETURN_IF_ERROR(ReadRecord(rows, i, &r));
-    r.job.clear_replica();
-    if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
+    Requeue(&r, quarantine);
     MG_RETURN_IF_ERROR(WriteRow(db.get(), r, "TRUE", {}).status());
     r.version += 1;
     Release({r.job.id(), r.job.attempts()});
@@ -707,11 +685,8 @@ StatusOr<std::vector<pb::JobEvent>> PgJobStore::Events(const std::string& id,
                {{id}, PgInt(after_seq), PgInt(limit)}));
   std::vector<pb::JobEvent> out(rows.size());
   for (int i = 0; i < rows.size(); ++i) {
-    if (!out[i].ParseFromString(rows.Bytes(i, 1))) {
-      return DataLossError("job store: unreadable event " + rows.Text(i, 0) +
-                           " of job " + id);
-    }
-    out[i].set_seq(rows.Int(i, 0));
+    MG_RETURN_IF_ERROR(
+        ReadEvent(id, rows.Int(i, 0), rows.Bytes(i, 1), &out[i]));
   }
   return out;
 }

@@ -80,24 +80,7 @@ UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
    GROUP BY tenant, idempotency_key);
 )sql";
 
-// The seq of the job a claim takes (?1 RUNNING, ?5 QUEUED): the oldest
-// queued job of the tenant with the fewest running jobs; between tenants
-// with as many, the one served least recently (with one worker that is
-// every claim after a job ends: 0 running against 0).
-constexpr char kFairShareNext[] = R"sql(
-SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE state = ?5
-                   GROUP BY tenant) AS q
-LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM jobs WHERE state = ?1
-           GROUP BY tenant) AS r ON r.tenant = q.tenant
-LEFT JOIN tenant_shares AS t ON t.tenant = q.tenant
-ORDER BY COALESCE(r.n, 0), COALESCE(t.last_served, 0), q.seq LIMIT 1
-)sql";
-// Marks tenant ?1 served by the latest claim.
-constexpr char kMarkServed[] = R"sql(
-INSERT INTO tenant_shares (tenant, last_served)
-  VALUES (?1, (SELECT COALESCE(MAX(last_served), 0) + 1 FROM tenant_shares))
-  ON CONFLICT (tenant) DO UPDATE SET last_served = excluded.last_served
-)sql";
+std::string Placeholder(int n) { return "?" + std::to_string(n); }
 
 int64_t StateArg(pb::JobState s) { return static_cast<int64_t>(s); }
 
@@ -404,8 +387,7 @@ Status SqliteJobStore::Update(const JobRecord& r,
     // BEGIN IMMEDIATE holds the file's write lock until the commit: no
     // other instance claims the job while before_commit runs.
     Status written = InTransaction([&]() -> Status {
-      SqlStatement fence = UpdateCondition(
-          r, run, replica_, 10, [](int n) { return "?" + std::to_string(n); });
+      SqlStatement fence = UpdateCondition(r, run, replica_, 10, Placeholder);
       MG_ASSIGN_OR_RETURN(int64_t changed,
                           WriteRowLocked(r, fence.sql, fence.args));
       if (changed == 0) {
@@ -482,8 +464,7 @@ StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
 }
 
 StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
-  SqlStatement st =
-      ListStatement(q, [](int n) { return "?" + std::to_string(n); });
+  SqlStatement st = ListStatement(q, Placeholder);
   return Query(st.sql, st.args);
 }
 
@@ -563,17 +544,14 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
           QueryLocked(std::string("UPDATE jobs SET state = ?1, replica = ?2, "
                                   "lease_expires_ms = ?3, updated_ms = ?4, "
                                   "version = version + 1 WHERE seq = (") +
-                          kFairShareNext + ") RETURNING " + kRecordColumns,
+                          FairShareNextSql(Placeholder, 5, 1) + ") RETURNING " +
+                          kRecordColumns,
                       {StateArg(pb::RUNNING), replica_, now + lease_ms, now,
                        StateArg(pb::QUEUED)}));
       if (rows.empty()) return OkStatus();
       JobRecord& r = rows.front();
       // The blob follows the columns the claim set.
-      r.job.set_state(pb::RUNNING);
-      r.job.set_replica(replica_);
-      r.job.set_attempts(r.job.attempts() + 1);
-      r.job.set_started_unix_ms(now);
-      r.job.set_updated_unix_ms(now);
+      MarkClaimed(&r, replica_, now);
       Statement st(db_,
                    "UPDATE jobs SET attempts = ?2, job = ?3 WHERE id = ?1");
       MG_RETURN_IF_ERROR(st.status());
@@ -581,7 +559,7 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
       st.Bind(2, r.job.attempts());
       st.BindBlob(3, r.job.SerializeAsString());
       MG_RETURN_IF_ERROR(st.StepDone());
-      Statement served(db_, kMarkServed, {r.tenant});
+      Statement served(db_, MarkServedSql(Placeholder, 1), {r.tenant});
       MG_RETURN_IF_ERROR(served.status());
       MG_RETURN_IF_ERROR(served.StepDone());
       claimed = std::move(r);
@@ -642,8 +620,7 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::RequeueExpired(
                           "?2 ORDER BY seq",
                       {StateArg(pb::RUNNING), NowUnixMs()}));
       for (JobRecord& r : changed) {
-        r.job.clear_replica();
-        if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
+        Requeue(&r, quarantine);
         MG_RETURN_IF_ERROR(WriteRowLocked(r, "1", {}).status());
         r.version += 1;
         held_.erase({r.job.id(), r.job.attempts()});
@@ -714,12 +691,8 @@ StatusOr<std::vector<pb::JobEvent>> SqliteJobStore::Events(
   std::vector<pb::JobEvent> out;
   int rc;
   while ((rc = st.Step()) == SQLITE_ROW) {
-    pb::JobEvent& e = out.emplace_back();
-    if (!e.ParseFromString(st.Blob(1))) {
-      return DataLossError("job store: unreadable event " +
-                           std::to_string(st.Int(0)) + " of job " + id);
-    }
-    e.set_seq(st.Int(0));
+    MG_RETURN_IF_ERROR(
+        ReadEvent(id, st.Int(0), st.Blob(1), &out.emplace_back()));
   }
   if (rc != SQLITE_DONE) {
     return InternalError("job store: reading events of " + id + ": " +

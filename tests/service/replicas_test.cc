@@ -67,6 +67,22 @@ class Replicas : public ::testing::Test {
     args.insert(args.begin(), {"--server", via->address()});
     return RunClient(args);
   }
+  // Replicas a and b at the default lease (a cancel or a delete travels by
+  // notification, not by a renewal every 10 s) and an endless *job running
+  // on *runner; *other is the replica not running it.
+  void RunEndlessOnOneOfTwo(pb::Job* job, ServerProcess** runner,
+                            ServerProcess** other) {
+    ServerProcess* a = StartReplica("a", "");
+    StartReplica("b", "");
+    *job = Submit(a, kEndless, 1);
+    pb::Job running;
+    ASSERT_TRUE(
+        WaitForState(a->Stub().get(), job->id(), pb::RUNNING, 30, &running));
+    if (runner != nullptr) *runner = ByName(running.replica());
+    *other = ByName(running.replica() == "a" ? "b" : "a");
+    ASSERT_NE(*other, nullptr);
+    ASSERT_TRUE(runner == nullptr || *runner != nullptr);
+  }
   // The replica (of servers_) whose name is `name`.
   ServerProcess* ByName(const std::string& name) {
     for (auto& s : servers_) {
@@ -219,15 +235,9 @@ TEST_F(Replicas, GracefulHandBacksNeverCount) {
 }
 
 TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
-  // At the default lease: the cancel travels by notification, not by a
-  // renewal every 10 s.
-  ServerProcess* a = StartReplica("a", "");
-  StartReplica("b", "");
-  pb::Job job = Submit(a, kEndless, 1);
-  pb::Job running;
-  ASSERT_TRUE(
-      WaitForState(a->Stub().get(), job.id(), pb::RUNNING, 30, &running));
-  ServerProcess* other = ByName(running.replica() == "a" ? "b" : "a");
+  pb::Job job;
+  ServerProcess* other = nullptr;
+  ASSERT_NO_FATAL_FAILURE(RunEndlessOnOneOfTwo(&job, nullptr, &other));
   auto watch_ctx = Context();
   pb::WatchJobRequest req;
   req.set_id(job.id());
@@ -257,17 +267,9 @@ TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
 }
 
 TEST_F(Replicas, ADeleteThroughOneReplicaStopsTheRunOnAnotherAndLeavesNothing) {
-  // At the default lease: the delete travels by notification, not by a
-  // renewal every 10 s.
-  ServerProcess* a = StartReplica("a", "");
-  StartReplica("b", "");
-  pb::Job job = Submit(a, kEndless, 1);
-  pb::Job running;
-  ASSERT_TRUE(
-      WaitForState(a->Stub().get(), job.id(), pb::RUNNING, 30, &running));
-  ServerProcess* runner = ByName(running.replica());
-  ServerProcess* other = ByName(running.replica() == "a" ? "b" : "a");
-  ASSERT_TRUE(runner && other);
+  pb::Job job;
+  ServerProcess *runner = nullptr, *other = nullptr;
+  ASSERT_NO_FATAL_FAILURE(RunEndlessOnOneOfTwo(&job, &runner, &other));
   const auto t0 = std::chrono::steady_clock::now();
   ClientResult deleted = Client(other, {"delete", job.id()});
   ASSERT_EQ(deleted.exit_code, 0) << deleted.err;
