@@ -26,7 +26,7 @@ bool IsCheckpoint(const fs::path& file, const std::string& main_name) {
   return name.rfind(main_name, 0) == 0 && file.extension().string() != ".tmp";
 }
 
-Status LinkCheckpoints(const AttemptPaths& from, const AttemptPaths& to) {
+void LinkCheckpoints(const AttemptPaths& from, const AttemptPaths& to) {
   const std::string main_name = fs::path(from.checkpoint).filename().string();
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(from.dir, ec)) {
@@ -44,7 +44,6 @@ Status LinkCheckpoints(const AttemptPaths& from, const AttemptPaths& to) {
                    link_ec.message());
     }
   }
-  return OkStatus();
 }
 
 }  // namespace
@@ -74,7 +73,7 @@ Status PrepareAttempt(const std::string& data_dir, const std::string& id,
   if (std::optional<int> from =
           NewestStartedAttempt(data_dir, id, attempt - 1)) {
     const AttemptPaths previous = AttemptPathsFor(data_dir, id, *from);
-    MG_RETURN_IF_ERROR(LinkCheckpoints(previous, paths));
+    LinkCheckpoints(previous, paths);
     mark = ReadProgressMark(previous.progress);
   }
   mark.at_run_start = mark.reached;
