@@ -130,9 +130,17 @@ StatusOr<ServerConfig> ParseServerConfig(int argc, char** argv) {
       "shared by replicas");
   Add(app, "replica", c.replica,
       "this server's name among replicas (default: host name + pid)");
+  Add(app, "store-connections", c.store_connections,
+      "PostgreSQL connections for the job store's calls (with --store "
+      "postgresql://...)")
+      ->check(CLI::Range(1, 64));
   Add(app, "lease-seconds", c.lease_seconds,
       "a running job's lease; a replica silent this long loses its jobs")
       ->check(CLI::Range(1.0, 3600.0));
+  Add(app, "orphan-sweep-seconds", c.orphan_sweep_s,
+      "how often job and attempt folders that no job needs are removed (0: "
+      "only at start-up)")
+      ->check(CLI::Range(0.0, 86400.0));
   Add(app, "readiness-stall-seconds", c.readiness_stall_seconds,
       "/readyz and the API's health status fail while a running job has "
       "sent no progress for this long (or the job store does not answer)")

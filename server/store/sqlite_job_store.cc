@@ -80,24 +80,7 @@ UPDATE jobs SET idempotency_key = '' WHERE idempotency_key != '' AND seq NOT IN
    GROUP BY tenant, idempotency_key);
 )sql";
 
-// The seq of the job a claim takes (?1 RUNNING, ?5 QUEUED): the oldest
-// queued job of the tenant with the fewest running jobs; between tenants
-// with as many, the one served least recently (with one worker that is
-// every claim after a job ends: 0 running against 0).
-constexpr char kFairShareNext[] = R"sql(
-SELECT q.seq FROM (SELECT tenant, MIN(seq) AS seq FROM jobs WHERE state = ?5
-                   GROUP BY tenant) AS q
-LEFT JOIN (SELECT tenant, COUNT(*) AS n FROM jobs WHERE state = ?1
-           GROUP BY tenant) AS r ON r.tenant = q.tenant
-LEFT JOIN tenant_shares AS t ON t.tenant = q.tenant
-ORDER BY COALESCE(r.n, 0), COALESCE(t.last_served, 0), q.seq LIMIT 1
-)sql";
-// Marks tenant ?1 served by the latest claim.
-constexpr char kMarkServed[] = R"sql(
-INSERT INTO tenant_shares (tenant, last_served)
-  VALUES (?1, (SELECT COALESCE(MAX(last_served), 0) + 1 FROM tenant_shares))
-  ON CONFLICT (tenant) DO UPDATE SET last_served = excluded.last_served
-)sql";
+std::string Placeholder(int n) { return "?" + std::to_string(n); }
 
 int64_t StateArg(pb::JobState s) { return static_cast<int64_t>(s); }
 
@@ -393,42 +376,34 @@ StatusOr<int64_t> SqliteJobStore::WriteRowLocked(
   return sqlite3_changes(db_);
 }
 
-Status SqliteJobStore::Update(const JobRecord& r) {
+Status SqliteJobStore::Update(const JobRecord& r) { return Update(r, {}); }
+
+Status SqliteJobStore::Update(const JobRecord& r,
+                              const BeforeCommit& before_commit) {
   const std::string& id = r.job.id();
   {
     std::lock_guard<std::mutex> lock(mu_);
-    auto held = held_.find(id);
-    const bool was_held = held != held_.end();
-    int64_t changed = 0;
-    if (was_held) {
-      // A run's commit: only while this instance still holds that attempt.
-      MG_ASSIGN_OR_RETURN(
-          changed,
-          WriteRowLocked(r, "state = ?10 AND replica = ?11 AND attempts = ?12",
-                         {StateArg(pb::RUNNING), replica_,
-                          static_cast<int64_t>(held->second)}));
-      if (changed == 0 || r.job.state() != pb::RUNNING) held_.erase(held);
-    } else {
-      // Anyone else: never over a run in progress, never over a change
-      // made since `r` was read.
-      MG_ASSIGN_OR_RETURN(changed,
-                          WriteRowLocked(r, "state != ?10 AND version = ?11",
-                                         {StateArg(pb::RUNNING), r.version}));
-    }
-    if (changed == 0) {
-      MG_ASSIGN_OR_RETURN(
-          int64_t exists,
-          QueryIntLocked("SELECT COUNT(*) FROM jobs WHERE id = ?1", {id}));
-      if (exists == 0) return NotFoundError("job " + id + " not found");
-      if (was_held || r.job.state() == pb::RUNNING) {
-        return AbortedError("job " + id +
-                            ": this server's lease on it is gone (another "
-                            "server took it over)");
+    const bool run = HoldsAnyAttempt(held_, id);
+    // BEGIN IMMEDIATE holds the file's write lock until the commit: no
+    // other instance claims the job while before_commit runs.
+    Status written = InTransaction([&]() -> Status {
+      SqlStatement fence = UpdateCondition(r, run, replica_, 10, Placeholder);
+      MG_ASSIGN_OR_RETURN(int64_t changed,
+                          WriteRowLocked(r, fence.sql, fence.args));
+      if (changed == 0) {
+        Statement now(db_, "SELECT replica, attempts FROM jobs WHERE id = ?1",
+                      {id});
+        MG_RETURN_IF_ERROR(now.status());
+        const bool exists = now.Step() == SQLITE_ROW;
+        return UpdateRefused(r, exists, run, exists ? now.Blob(0) : "",
+                             exists ? now.Int(1) : 0);
       }
-      return AbortedError("job " + id +
-                          " changed since it was read (a worker claimed it, "
-                          "or another request changed it); read it again");
+      return before_commit ? before_commit() : OkStatus();
+    });
+    if (!written.ok() || r.job.state() != pb::RUNNING) {
+      held_.erase({id, r.job.attempts()});
     }
+    MG_RETURN_IF_ERROR(written);
   }
   Announce();
   return OkStatus();
@@ -489,15 +464,14 @@ StatusOr<JobRecord> SqliteJobStore::Get(const std::string& id) {
 }
 
 StatusOr<std::vector<JobRecord>> SqliteJobStore::List(const JobQuery& q) {
-  SqlStatement st =
-      ListStatement(q, [](int n) { return "?" + std::to_string(n); });
+  SqlStatement st = ListStatement(q, Placeholder);
   return Query(st.sql, st.args);
 }
 
 Status SqliteJobStore::Delete(const std::string& id) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    held_.erase(id);
+    ForgetJob(&held_, id);
     Statement st(db_, "DELETE FROM jobs WHERE id = ?1", {id});
     MG_RETURN_IF_ERROR(st.status());
     MG_RETURN_IF_ERROR(st.StepDone());
@@ -570,17 +544,14 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
           QueryLocked(std::string("UPDATE jobs SET state = ?1, replica = ?2, "
                                   "lease_expires_ms = ?3, updated_ms = ?4, "
                                   "version = version + 1 WHERE seq = (") +
-                          kFairShareNext + ") RETURNING " + kRecordColumns,
+                          FairShareNextSql(Placeholder, 5, 1) + ") RETURNING " +
+                          kRecordColumns,
                       {StateArg(pb::RUNNING), replica_, now + lease_ms, now,
                        StateArg(pb::QUEUED)}));
       if (rows.empty()) return OkStatus();
       JobRecord& r = rows.front();
       // The blob follows the columns the claim set.
-      r.job.set_state(pb::RUNNING);
-      r.job.set_replica(replica_);
-      r.job.set_attempts(r.job.attempts() + 1);
-      r.job.set_started_unix_ms(now);
-      r.job.set_updated_unix_ms(now);
+      MarkClaimed(&r, replica_, now);
       Statement st(db_,
                    "UPDATE jobs SET attempts = ?2, job = ?3 WHERE id = ?1");
       MG_RETURN_IF_ERROR(st.status());
@@ -588,40 +559,41 @@ StatusOr<std::optional<JobRecord>> SqliteJobStore::Claim(int64_t lease_ms) {
       st.Bind(2, r.job.attempts());
       st.BindBlob(3, r.job.SerializeAsString());
       MG_RETURN_IF_ERROR(st.StepDone());
-      Statement served(db_, kMarkServed, {r.tenant});
+      Statement served(db_, MarkServedSql(Placeholder, 1), {r.tenant});
       MG_RETURN_IF_ERROR(served.status());
       MG_RETURN_IF_ERROR(served.StepDone());
       claimed = std::move(r);
       return OkStatus();
     }));
-    if (claimed) held_[claimed->job.id()] = claimed->job.attempts();
+    if (claimed) held_.insert({claimed->job.id(), claimed->job.attempts()});
   }
   if (claimed) Announce();
   return claimed;
 }
 
 StatusOr<std::vector<LeaseCheck>> SqliteJobStore::Renew(
-    const std::vector<std::string>& ids, int64_t lease_ms) {
+    const std::vector<LeaseRef>& leases, int64_t lease_ms) {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<LeaseCheck> out;
   MG_RETURN_IF_ERROR(InTransaction([&]() -> Status {
     out.clear();
-    for (const std::string& id : ids) {
+    for (const LeaseRef& lease : leases) {
       LeaseCheck check;
-      check.id = id;
-      if (auto held = held_.find(id); held != held_.end()) {
+      check.id = lease.id;
+      check.attempt = lease.attempt;
+      if (held_.count({lease.id, lease.attempt}) > 0) {
         Statement st(db_,
                      "UPDATE jobs SET lease_expires_ms = ?2 WHERE id = ?1 AND "
                      "state = ?3 AND replica = ?4 AND attempts = ?5 RETURNING "
                      "cancel_requested",
-                     {id, NowUnixMs() + lease_ms, StateArg(pb::RUNNING),
-                      replica_, static_cast<int64_t>(held->second)});
+                     {lease.id, NowUnixMs() + lease_ms, StateArg(pb::RUNNING),
+                      replica_, static_cast<int64_t>(lease.attempt)});
         MG_RETURN_IF_ERROR(st.status());
         const int rc = st.Step();
         check.held = rc == SQLITE_ROW;
         check.cancel_requested = check.held && st.Int(0) != 0;
         if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
-          return InternalError(std::string("job store: renewing ") + id + ": " +
+          return InternalError("job store: renewing " + lease.id + ": " +
                                sqlite3_errmsg(db_));
         }
       }
@@ -630,7 +602,7 @@ StatusOr<std::vector<LeaseCheck>> SqliteJobStore::Renew(
     return OkStatus();
   }));
   for (const LeaseCheck& c : out) {
-    if (!c.held) held_.erase(c.id);
+    if (!c.held) held_.erase({c.id, c.attempt});
   }
   return out;
 }
@@ -648,11 +620,10 @@ StatusOr<std::vector<JobRecord>> SqliteJobStore::RequeueExpired(
                           "?2 ORDER BY seq",
                       {StateArg(pb::RUNNING), NowUnixMs()}));
       for (JobRecord& r : changed) {
-        r.job.clear_replica();
-        if (!quarantine(&r)) r.job.set_state(pb::QUEUED);
+        Requeue(&r, quarantine);
         MG_RETURN_IF_ERROR(WriteRowLocked(r, "1", {}).status());
         r.version += 1;
-        held_.erase(r.job.id());
+        held_.erase({r.job.id(), r.job.attempts()});
       }
       return OkStatus();
     }));
@@ -720,12 +691,8 @@ StatusOr<std::vector<pb::JobEvent>> SqliteJobStore::Events(
   std::vector<pb::JobEvent> out;
   int rc;
   while ((rc = st.Step()) == SQLITE_ROW) {
-    pb::JobEvent& e = out.emplace_back();
-    if (!e.ParseFromString(st.Blob(1))) {
-      return DataLossError("job store: unreadable event " +
-                           std::to_string(st.Int(0)) + " of job " + id);
-    }
-    e.set_seq(st.Int(0));
+    MG_RETURN_IF_ERROR(
+        ReadEvent(id, st.Int(0), st.Blob(1), &out.emplace_back()));
   }
   if (rc != SQLITE_DONE) {
     return InternalError("job store: reading events of " + id + ": " +

@@ -7,24 +7,46 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
 #include <set>
 #include <thread>
 
+#include "server/jobs/attempt_files.h"
+#include "server/jobs/orphan_sweep.h"
 #include "server/jobs/progress_mark.h"
 #include "server/jobs/quarantine.h"
 #include "server/store/pg_connection.h"
 #include "server/store/pg_job_store.h"
 #include "server/store/sqlite_job_store.h"
+#include "server/util/error_reason.h"
+#include "server/util/job_paths.h"
 #include "tests/service/harness.h"
 #include "tests/service/postgres_server.h"
 
 namespace mg::testing {
 namespace {
 
+namespace fs = std::filesystem;
+using server::AttemptPathsFor;
 using server::JobRecord;
 using server::JobStore;
+using server::PathsFor;
 
 constexpr int64_t kLeaseMs = 60'000;
+
+// Replaces `path` by rename, as every writer of a run's files does.
+void WriteText(const std::string& path, const std::string& text) {
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream(path + ".tmp") << text;
+  fs::rename(path + ".tmp", path);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
 class JobQueueContract : public ::testing::TestWithParam<std::string> {
  protected:
@@ -183,7 +205,7 @@ TEST_P(JobQueueContract, AnExpiredLeaseRequeuesAndTheOldRunCannotCommit) {
   // The first replica's late commit must not overwrite the new run.
   stale.job.set_state(pb::SUCCEEDED);
   EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
-  auto renewed = a_->Renew({"j"}, kLeaseMs);
+  auto renewed = a_->Renew({{"j", stale.job.attempts()}}, kLeaseMs);
   ASSERT_TRUE(renewed.ok());
   EXPECT_FALSE((*renewed)[0].held);
   JobRecord run = **resumed;
@@ -204,7 +226,7 @@ TEST_P(JobQueueContract, AClaimKeepsACancelThatIsPending) {
   ASSERT_TRUE(back.ok());
   ASSERT_EQ(back->size(), 1u);
   ASSERT_EQ(ClaimId(b_.get()), "j");
-  auto renewed = b_->Renew({"j"}, kLeaseMs);
+  auto renewed = b_->Renew({{"j", 2}}, kLeaseMs);
   ASSERT_TRUE(renewed.ok());
   ASSERT_EQ(renewed->size(), 1u);
   EXPECT_TRUE((*renewed)[0].held);
@@ -329,7 +351,7 @@ TEST_P(JobQueueContract, CancelRequestsReachTheLeaseHolder) {
   ASSERT_TRUE(b_->RequestCancel("j").ok());
   EXPECT_NE(a_->WaitForChange(seen, std::chrono::seconds(5)), seen)
       << "no notification";
-  auto checks = a_->Renew({"j"}, kLeaseMs);
+  auto checks = a_->Renew({{"j", 1}}, kLeaseMs);
   ASSERT_TRUE(checks.ok());
   ASSERT_EQ(checks->size(), 1u);
   EXPECT_TRUE((*checks)[0].held);
@@ -410,12 +432,165 @@ TEST_P(JobQueueContract, TheTenantWithFewerRunningJobsGoesFirst) {
   EXPECT_EQ(ClaimId(a_.get()), "");
 }
 
+TEST_P(JobQueueContract, OneReplicaNeverRunsTwoAttemptsOfAJobAsOne) {
+  // One replica, two workers: the first attempt's lease expired and a
+  // second worker of the same instance claimed the job again while the
+  // first run goes on. Leases and commits are the attempt's own.
+  Queue("j");
+  auto first = a_->Claim(/*lease_ms=*/1);
+  ASSERT_TRUE(first.ok() && first->has_value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(a_->RequeueExpired(Verdict(/*max_crashes=*/3))->size(), 1u);
+  auto second = a_->Claim(kLeaseMs);
+  ASSERT_TRUE(second.ok() && second->has_value());
+  ASSERT_EQ((*second)->job.attempts(), 2);
+
+  auto renewed = a_->Renew({{"j", 1}, {"j", 2}}, kLeaseMs);
+  ASSERT_TRUE(renewed.ok()) << renewed.status().ToString();
+  ASSERT_EQ(renewed->size(), 2u);
+  EXPECT_FALSE((*renewed)[0].held) << "the first attempt's lease is gone";
+  EXPECT_TRUE((*renewed)[1].held);
+  JobRecord stale = **first;
+  stale.job.set_state(pb::FAILED);
+  EXPECT_EQ(a_->Update(stale).code(), StatusCode::kAborted);
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::RUNNING);
+  JobRecord run = **second;
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(a_->Update(run).ok());
+  EXPECT_EQ(b_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_P(JobQueueContract, BeforeCommitRunsOnlyInsideAHeldLeaseAndRollsBack) {
+  Queue("held");
+  JobRecord run = **a_->Claim(kLeaseMs);
+  run.job.set_state(pb::SUCCEEDED);
+  Status refused = a_->Update(run, [] { return InternalError("disk full"); });
+  EXPECT_EQ(refused.code(), StatusCode::kInternal);
+  EXPECT_EQ(b_->Get("held")->job.state(), pb::RUNNING) << "not rolled back";
+
+  // Taken over: the stale commit fails before its hook runs.
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  JobRecord taken = **b_->Claim(kLeaseMs);
+  ASSERT_EQ(taken.job.id(), "j");
+  int hooks = 0;
+  const auto hook = [&] {
+    ++hooks;
+    return OkStatus();
+  };
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(a_->Update(stale, hook).code(), StatusCode::kAborted);
+  EXPECT_EQ(hooks, 0) << "ran without the lease";
+  taken.job.set_state(pb::SUCCEEDED);
+  EXPECT_TRUE(b_->Update(taken, hook).ok());
+  EXPECT_EQ(hooks, 1);
+  EXPECT_EQ(a_->Get("j")->job.state(), pb::SUCCEEDED);
+}
+
+TEST_P(JobQueueContract, AStaleAttemptThatEndsLastTouchesNoResults) {
+  // Attempt 1 lost its lease; attempt 2 resumed from its checkpoint and
+  // finished; then attempt 1's run ends too, results and all
+  // (server/jobs/attempt_files.h, as Scheduler::Run drives it).
+  const std::string data = root_ + "/data";
+  const auto one = AttemptPathsFor(data, "j", 1);
+  const auto two = AttemptPathsFor(data, "j", 2);
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  WriteText(PathsFor(data, "j").input + "/0.png", "photo");
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 1).ok());
+  WriteText(one.checkpoint, "step 10");
+  JobRecord run = **b_->Claim(kLeaseMs);
+  ASSERT_EQ(run.job.attempts(), 2);
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 2).ok());
+  EXPECT_EQ(ReadText(two.checkpoint), "step 10") << "did not resume";
+  WriteText(one.checkpoint, "step 20");  // the stale run goes on
+  EXPECT_EQ(ReadText(two.checkpoint), "step 10");
+
+  WriteText(two.output + "/maps.png", "attempt 2");
+  run.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(b_->Update(run, [&] {
+                  return server::PromoteOutput(data, "j", 2);
+                }).ok());
+  server::RemoveAttempts(data, "j");
+
+  WriteText(one.output + "/maps.png", "attempt 1");
+  stale.job.set_state(pb::SUCCEEDED);
+  EXPECT_EQ(
+      a_->Update(stale, [&] { return server::PromoteOutput(data, "j", 1); })
+          .code(),
+      StatusCode::kAborted);
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_EQ(ReadText(PathsFor(data, "j").output + "/maps.png"), "attempt 2");
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").attempts)) << "left over";
+  EXPECT_TRUE(fs::exists(PathsFor(data, "j").input + "/0.png"));
+}
+
+TEST_P(JobQueueContract, AStaleAttemptKeepsItsFilesUntilANewerOneTookOver) {
+  const std::string data = root_ + "/data";
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("j", &stale, &requeued));
+  WriteText(PathsFor(data, "j").input + "/0.png", "photo");
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 1).ok());
+  // Not claimed again yet: the next attempt resumes from these files.
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "j", 1).progress));
+  ASSERT_EQ(ClaimId(b_.get()), "j");
+  ASSERT_TRUE(server::PrepareAttempt(data, "j", 2).ok());
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_FALSE(fs::exists(AttemptPathsFor(data, "j", 1).dir));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "j", 2).progress));
+  // Deleted through another replica: the stale run leaves nothing of it,
+  // and a run that had yet to start makes no folder again.
+  ASSERT_TRUE(b_->Delete("j").ok());
+  server::EndStaleAttempt(a_.get(), data, "j", 1);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").dir));
+  EXPECT_EQ(server::PrepareAttempt(data, "j", 3).code(), StatusCode::kNotFound);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "j").dir));
+}
+
+TEST_P(JobQueueContract, TheSweepRemovesOnlyWhatNoJobNeeds) {
+  const std::string data = root_ + "/data";
+  const auto old = fs::file_time_type::clock::now() - std::chrono::hours(2);
+  WriteText(PathsFor(data, "ghost").input + "/0.png", "photo");
+  fs::last_write_time(PathsFor(data, "ghost").dir, old);
+  WriteText(PathsFor(data, "uploading").input + "/0.png", "photo");
+  // Ended: its results stay, a stale run's late checkpoint goes.
+  Queue("done");
+  JobRecord done = **a_->Claim(kLeaseMs);
+  done.job.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(a_->Update(done).ok());
+  WriteText(PathsFor(data, "done").output + "/dif.png", "maps");
+  WriteText(AttemptPathsFor(data, "done", 1).checkpoint, "late");
+  // Running as attempt 2, which has started: attempt 1 is superseded; an
+  // attempt 3 claimed since the sweep read the row stays.
+  JobRecord stale, requeued;
+  ASSERT_NO_FATAL_FAILURE(ClaimAndLetTheLeaseExpire("live", &stale, &requeued));
+  WriteText(PathsFor(data, "live").input + "/0.png", "photo");
+  ASSERT_TRUE(server::PrepareAttempt(data, "live", 1).ok());
+  ASSERT_EQ(ClaimId(b_.get()), "live");
+  ASSERT_TRUE(server::PrepareAttempt(data, "live", 2).ok());
+  ASSERT_TRUE(fs::create_directories(AttemptPathsFor(data, "live", 3).dir));
+
+  const server::SweepCounts swept =
+      server::SweepOrphans(b_.get(), data, std::chrono::minutes(10));
+  EXPECT_EQ(swept.job_folders, 1);
+  EXPECT_EQ(swept.attempt_folders, 2);
+  EXPECT_FALSE(fs::exists(PathsFor(data, "ghost").dir));
+  EXPECT_TRUE(fs::exists(PathsFor(data, "uploading").input)) << "too young";
+  EXPECT_EQ(ReadText(PathsFor(data, "done").output + "/dif.png"), "maps");
+  EXPECT_FALSE(fs::exists(PathsFor(data, "done").attempts));
+  EXPECT_FALSE(fs::exists(AttemptPathsFor(data, "live", 1).dir));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "live", 2).progress));
+  EXPECT_TRUE(fs::exists(AttemptPathsFor(data, "live", 3).dir));
+}
+
 INSTANTIATE_TEST_SUITE_P(BothStores, JobQueueContract,
                          ::testing::Values("sqlite", "postgresql"));
 
 // PostgreSQL alone: the embedded store's file lock already excludes a
-// second server (SqliteJobStore::RegisterReplica).
-class PgReplicaNames : public ::testing::Test {
+// second server (SqliteJobStore::RegisterReplica), and its one connection
+// is the file's single writer anyway.
+class PgStore : public ::testing::Test {
  protected:
   void SetUp() override {
     MG_REQUIRE_POSTGRES(pg_);
@@ -430,7 +605,7 @@ class PgReplicaNames : public ::testing::Test {
   std::string url_;
 };
 
-TEST_F(PgReplicaNames, ALiveReplicaNameIsRefused) {
+TEST_F(PgStore, ALiveReplicaNameIsRefused) {
   auto a = OpenStore("replica-a");
   ASSERT_TRUE(a);
   ASSERT_TRUE(a->RegisterReplica(kLeaseMs).ok());
@@ -441,6 +616,156 @@ TEST_F(PgReplicaNames, ALiveReplicaNameIsRefused) {
   EXPECT_NE(s.message().find("replica-a"), std::string::npos) << s.message();
   ASSERT_TRUE(a->RetireReplica().ok());
   EXPECT_TRUE(twin->RegisterReplica(kLeaseMs).ok());
+}
+
+TEST_F(PgStore, TenantCountersStayExactThroughEveryChange) {
+  // Admission reads per-tenant counter rows (migration 3), kept by a
+  // trigger: after each kind of change they match a count of the jobs.
+  auto a = OpenStore("replica-a");
+  auto b = OpenStore("replica-b");
+  auto db = server::PgConnection::Open(url_);
+  ASSERT_TRUE(a && b && db.ok());
+  const auto mismatches = [&] {
+    auto rows = (*db)->Exec(
+        "SELECT (SELECT COUNT(*) FROM tenant_counts c LEFT JOIN (SELECT "
+        "tenant, COUNT(*) FILTER (WHERE state = 1) AS q, COUNT(*) FILTER "
+        "(WHERE state IN (1, 2)) AS n, SUM(stored_bytes) AS b FROM jobs GROUP "
+        "BY tenant) j USING (tenant) WHERE c.queued <> COALESCE(j.q, 0) OR "
+        "c.active <> COALESCE(j.n, 0) OR c.stored_bytes <> COALESCE(j.b, 0)) "
+        "+ (SELECT COUNT(*) FROM jobs WHERE tenant NOT IN (SELECT tenant FROM "
+        "tenant_counts))");
+    EXPECT_TRUE(rows.ok()) << rows.status().ToString();
+    return rows.ok() ? rows->Int(0, 0) : -1;
+  };
+  const auto queue = [&](const std::string& id, const std::string& tenant) {
+    JobRecord r;
+    r.job.set_id(id);
+    r.job.set_state(pb::QUEUED);
+    r.tenant = tenant;
+    r.stored_bytes = 100;
+    auto admitted = a->InsertAdmitted(&r, {});
+    ASSERT_TRUE(admitted.ok()) << admitted.status().ToString();
+  };
+  for (const char* id : {"a1", "a2", "a3"}) queue(id, "A");
+  queue("b1", "B");
+  EXPECT_EQ(mismatches(), 0) << "after inserts";
+  JobRecord run = **a->Claim(kLeaseMs);
+  run.job.set_state(pb::SUCCEEDED);
+  run.stored_bytes = 900;
+  ASSERT_TRUE(a->Update(run).ok());
+  EXPECT_EQ(mismatches(), 0) << "after a claim and a commit with results";
+  ASSERT_TRUE(b->Claim(/*lease_ms=*/1)->has_value());
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(a->RequeueExpired([](JobRecord*) { return false; })->size(), 1u);
+  EXPECT_EQ(mismatches(), 0) << "after a requeue";
+  JobRecord queued = *a->Get("a3");
+  queued.job.set_state(pb::CANCELLED);
+  ASSERT_TRUE(b->Update(queued).ok());
+  ASSERT_TRUE(b->Delete("a2").ok());
+  EXPECT_EQ(mismatches(), 0) << "after a cancel and a delete";
+
+  // A has no active job left (a1 done, a2 gone, a3 cancelled; the claim
+  // that expired was B's) and 1000 bytes: read from the counters.
+  server::StoreQuotas limits;
+  limits.tenant_max_active = 1;
+  limits.tenant_max_bytes = 1200;
+  JobRecord fits;
+  fits.job.set_id("a4");
+  fits.job.set_state(pb::QUEUED);
+  fits.tenant = "A";
+  fits.stored_bytes = 200;
+  EXPECT_TRUE(a->InsertAdmitted(&fits, limits).ok());
+  JobRecord over = fits;
+  over.job.set_id("a5");
+  over.stored_bytes = 0;
+  EXPECT_EQ(server::DetailOf(a->InsertAdmitted(&over, limits).status()).reason,
+            server::Reason::kTenantQuota);
+  over.job.set_state(pb::SUCCEEDED);  // a cache hit: its bytes alone count
+  over.stored_bytes = 1;
+  EXPECT_EQ(server::DetailOf(a->InsertAdmitted(&over, limits).status()).reason,
+            server::Reason::kTenantStorageQuota);
+  EXPECT_EQ(*a->StoredBytes("A"), 1200);
+}
+
+TEST_F(PgStore, QuotasHoldForSubmitsRacingThroughReplicas) {
+  std::vector<std::unique_ptr<server::PgJobStore>> replicas;
+  for (const char* name : {"replica-a", "replica-b", "replica-c"}) {
+    replicas.push_back(OpenStore(name));
+    ASSERT_TRUE(replicas.back());
+  }
+  server::StoreQuotas limits;
+  limits.queue_limit = 5;
+  limits.tenant_max_active = 3;
+  std::atomic<int> committed{0}, refused{0};
+  std::map<std::string, std::atomic<int>> per_tenant;
+  per_tenant["alice"] = 0;
+  per_tenant["bob"] = 0;
+  std::atomic<bool> go{false};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 18; ++i) {
+    threads.emplace_back([&, i] {
+      while (!go) std::this_thread::yield();
+      JobRecord r;
+      r.job.set_id("job" + std::to_string(i));
+      r.job.set_state(pb::QUEUED);
+      r.tenant = i % 2 ? "alice" : "bob";
+      auto got = replicas[i % 3]->InsertAdmitted(&r, limits);
+      if (got.ok()) {
+        ++committed;
+        ++per_tenant[r.tenant];
+      } else if (got.status().code() == StatusCode::kResourceExhausted) {
+        ++refused;
+      }
+    });
+  }
+  go = true;
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(committed, 5);
+  EXPECT_EQ(refused, 13);
+  EXPECT_LE(per_tenant["alice"], 3);
+  EXPECT_LE(per_tenant["bob"], 3);
+  auto counts = replicas[0]->CountByState("");
+  ASSERT_TRUE(counts.ok());
+  EXPECT_EQ((*counts)[pb::QUEUED], 5);
+}
+
+TEST_F(PgStore, ACallInProgressHoldsUpNoOther) {
+  // The store's calls share a pool of connections (server/store/pg_pool.h):
+  // a commit that waits (promoting a large result to a slow disk) holds
+  // one connection, not every call of the replica.
+  auto a = OpenStore("replica-a");
+  ASSERT_TRUE(a);
+  for (const char* id : {"slow", "other"}) {
+    JobRecord r;
+    r.job.set_id(id);
+    r.job.set_state(pb::QUEUED);
+    r.tenant = "t";
+    ASSERT_TRUE(a->Insert(&r).ok());
+  }
+  JobRecord run = **a->Claim(kLeaseMs);
+  ASSERT_EQ(run.job.id(), "slow");
+  run.job.set_state(pb::SUCCEEDED);
+  std::atomic<bool> waiting{false}, answered{false}, answered_in_time{false};
+  std::thread commit([&] {
+    EXPECT_TRUE(a->Update(run, [&] {
+                   waiting = true;
+                   const auto give_up = std::chrono::steady_clock::now() +
+                                        std::chrono::seconds(10);
+                   while (!answered &&
+                          std::chrono::steady_clock::now() < give_up) {
+                     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+                   }
+                   answered_in_time = answered.load();
+                   return OkStatus();
+                 }).ok());
+  });
+  while (!waiting) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(a->Get("other")->job.state(), pb::QUEUED);
+  EXPECT_TRUE(a->Ping().ok());
+  answered = true;
+  commit.join();
+  EXPECT_TRUE(answered_in_time) << "the other calls waited for the commit";
+  EXPECT_EQ(a->Get("slow")->job.state(), pb::SUCCEEDED);
 }
 
 }  // namespace

@@ -67,6 +67,22 @@ class Replicas : public ::testing::Test {
     args.insert(args.begin(), {"--server", via->address()});
     return RunClient(args);
   }
+  // Replicas a and b at the default lease (a cancel or a delete travels by
+  // notification, not by a renewal every 10 s) and an endless *job running
+  // on *runner; *other is the replica not running it.
+  void RunEndlessOnOneOfTwo(pb::Job* job, ServerProcess** runner,
+                            ServerProcess** other) {
+    ServerProcess* a = StartReplica("a", "");
+    StartReplica("b", "");
+    *job = Submit(a, kEndless, 1);
+    pb::Job running;
+    ASSERT_TRUE(
+        WaitForState(a->Stub().get(), job->id(), pb::RUNNING, 30, &running));
+    if (runner != nullptr) *runner = ByName(running.replica());
+    *other = ByName(running.replica() == "a" ? "b" : "a");
+    ASSERT_NE(*other, nullptr);
+    ASSERT_TRUE(runner == nullptr || *runner != nullptr);
+  }
   // The replica (of servers_) whose name is `name`.
   ServerProcess* ByName(const std::string& name) {
     for (auto& s : servers_) {
@@ -219,15 +235,9 @@ TEST_F(Replicas, GracefulHandBacksNeverCount) {
 }
 
 TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
-  // At the default lease: the cancel travels by notification, not by a
-  // renewal every 10 s.
-  ServerProcess* a = StartReplica("a", "");
-  StartReplica("b", "");
-  pb::Job job = Submit(a, kEndless, 1);
-  pb::Job running;
-  ASSERT_TRUE(
-      WaitForState(a->Stub().get(), job.id(), pb::RUNNING, 30, &running));
-  ServerProcess* other = ByName(running.replica() == "a" ? "b" : "a");
+  pb::Job job;
+  ServerProcess* other = nullptr;
+  ASSERT_NO_FATAL_FAILURE(RunEndlessOnOneOfTwo(&job, nullptr, &other));
   auto watch_ctx = Context();
   pb::WatchJobRequest req;
   req.set_id(job.id());
@@ -254,6 +264,32 @@ TEST_F(Replicas, ACancelThroughOneReplicaStopsTheRunOnAnother) {
     if (e.kind() == pb::STATE) final_state = e.state();
   }
   EXPECT_EQ(final_state, pb::CANCELLED);
+}
+
+TEST_F(Replicas, ADeleteThroughOneReplicaStopsTheRunOnAnotherAndLeavesNothing) {
+  pb::Job job;
+  ServerProcess *runner = nullptr, *other = nullptr;
+  ASSERT_NO_FATAL_FAILURE(RunEndlessOnOneOfTwo(&job, &runner, &other));
+  const auto t0 = std::chrono::steady_clock::now();
+  ClientResult deleted = Client(other, {"delete", job.id()});
+  ASSERT_EQ(deleted.exit_code, 0) << deleted.err;
+  // The renewal finds the lease gone, or the run's next write finds its
+  // folder gone and its outcome finds no job to commit to.
+  const auto stopped = [&] {
+    const std::string log = Slurp(runner->log_path());
+    return log.find("lease lost: stopping the run") != std::string::npos ||
+           log.find("cannot record outcome") != std::string::npos;
+  };
+  while (!stopped() &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(8)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  // The margin as for a cancel; a renewal-paced stop would take 10 s.
+  EXPECT_TRUE(stopped()) << runner->log_path();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+  // A run that stopped has let go of its folder (EndStaleAttempt).
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  EXPECT_FALSE(fs::exists(root_ + "/data/jobs/" + job.id()));
 }
 
 TEST_F(Replicas, ThreeReplicasRunEveryJobExactlyOnce) {
