@@ -35,11 +35,11 @@ struct ScheduleDefaults {
 // (fit_stop.h ValidationStop), which replaces the training-loss rule where
 // the capture can spare them: stop when the validation score has not
 // improved by rel_tolerance for `patience` x the steps up to its last such
-// gain (at least least_patience steps), after at least min_steps, and
-// return the best iterate. Measured at full budgets on the eight quick
-// scenes (docs/benchmarks.md, "Issue 23's targets"): it returned lower
-// held-out error than public's final on 7 of 8 in 0.09-0.17 of public's
-// time, where the training-loss rule ran five of them to its 1000-step cap.
+// gain (at least least_patience steps), after at least min_steps, then
+// halve (below). Measured at full budgets on the eight quick scenes
+// (docs/benchmarks.md, "Issue 23's targets"): it returned lower held-out
+// error than public's final on 7 of 8 in 0.10-0.17 of public's steps, where
+// the training-loss rule ran five of them to its 1000-step cap.
 struct ValidationStopDefaults {
   int views;
   int min_steps;
