@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 
@@ -9,12 +10,13 @@ namespace mg::server {
 
 namespace {
 
-// Test hook (tests/service/lease_loss_test.cc): MG_FAULT_INJECTION=
+// Test hooks (tests/service/lease_loss_test.cc): MG_FAULT_INJECTION=
 // renewal-fails makes every renewal fail while the replica stays alive, as
-// a store out of reach would.
-bool RenewalsFailForTests() {
+// a store out of reach would; renewal-hangs blocks the first renewal call
+// until shutdown, as a connection that never answers would.
+bool FaultIs(const char* name) {
   const char* fault = std::getenv("MG_FAULT_INJECTION");
-  return fault && std::strcmp(fault, "renewal-fails") == 0;
+  return fault && std::strcmp(fault, name) == 0;
 }
 
 }  // namespace
@@ -26,9 +28,12 @@ LeaseKeeper::LeaseKeeper(JobStore* store, double lease_seconds,
       lease_ms_(static_cast<int64_t>(lease_seconds * 1000)),
       quarantine_(std::move(quarantine)),
       on_requeued_(std::move(on_requeued)),
-      renewals_fail_(RenewalsFailForTests()),
+      fault_(FaultIs("renewal-fails")   ? Fault::kRenewalsFail
+             : FaultIs("renewal-hangs") ? Fault::kRenewalsHang
+                                        : Fault::kNone),
       last_renewed_(std::chrono::steady_clock::now()) {
   thread_ = std::thread([this] { Loop(); });
+  watchdog_ = std::thread([this] { Watch(); });
 }
 
 LeaseKeeper::~LeaseKeeper() {
@@ -36,12 +41,15 @@ LeaseKeeper::~LeaseKeeper() {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
   }
+  stopping_.notify_all();
   thread_.join();
+  watchdog_.join();
 }
 
 void LeaseKeeper::Track(const LeaseRef& lease, OnVerdict on_verdict) {
   std::lock_guard<std::mutex> lock(mu_);
-  tracked_[{lease.id, lease.attempt}] = std::move(on_verdict);
+  tracked_[{lease.id, lease.attempt}] = {std::move(on_verdict),
+                                         std::chrono::steady_clock::now()};
 }
 
 void LeaseKeeper::Untrack(const LeaseRef& lease) {
@@ -95,52 +103,83 @@ void LeaseKeeper::Loop() {
   }
 }
 
+StatusOr<std::vector<LeaseCheck>> LeaseKeeper::Renew(
+    const std::vector<LeaseRef>& leases) {
+  switch (fault_) {
+    case Fault::kRenewalsFail:
+      return AbortedError("renewal refused (injected fault)");
+    case Fault::kRenewalsHang: {
+      std::unique_lock<std::mutex> lock(mu_);
+      stopping_.wait(lock, [this] { return stop_; });
+      return AbortedError("renewal hung until shutdown (injected fault)");
+    }
+    case Fault::kNone:
+      break;
+  }
+  return store_->Renew(leases, lease_ms_);
+}
+
 void LeaseKeeper::RenewOnce() {
   std::vector<LeaseRef> leases;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (const auto& [key, cb] : tracked_) {
+    for (const auto& [key, t] : tracked_) {
       leases.push_back({key.first, key.second});
     }
   }
-  StatusOr<std::vector<LeaseCheck>> checks =
-      renewals_fail_ ? StatusOr<std::vector<LeaseCheck>>(
-                           AbortedError("renewal refused (injected fault)"))
-                     : store_->Renew(leases, lease_ms_);
+  // The lease runs from when the renewal was sent, not when it returned.
+  const auto sent = std::chrono::steady_clock::now();
+  StatusOr<std::vector<LeaseCheck>> checks = Renew(leases);
+  if (!checks.ok()) {
+    // The watchdog stops the runs once their leases are two thirds gone.
+    spdlog::warn("cannot renew leases: {}", checks.status().message());
+    return;
+  }
   std::vector<std::pair<OnVerdict, Verdict>> verdicts;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    const auto now = std::chrono::steady_clock::now();
-    if (!checks.ok()) {
-      // Unrenewed leases expire on the database's clock; stop the runs
-      // before another replica can take them over.
-      if (now - last_renewed_ <
-          std::chrono::milliseconds(lease_ms_ - lease_ms_ / 3)) {
-        spdlog::warn("cannot renew leases: {}", checks.status().message());
-        return;
+    last_renewed_ = std::chrono::steady_clock::now();
+    for (const LeaseCheck& c : *checks) {
+      auto it = tracked_.find({c.id, c.attempt});
+      if (it == tracked_.end()) continue;
+      if (!c.held) {
+        verdicts.emplace_back(it->second.on_verdict, Verdict::kLost);
+        tracked_.erase(it);
+        continue;
       }
-      spdlog::error("leases not renewed for {} ms: stopping {} run(s): {}",
-                    lease_ms_ - lease_ms_ / 3, tracked_.size(),
-                    checks.status().message());
-      for (auto& [key, cb] : tracked_) {
-        verdicts.emplace_back(cb, Verdict::kLost);
-      }
-      tracked_.clear();
-    } else {
-      last_renewed_ = now;
-      for (const LeaseCheck& c : *checks) {
-        auto it = tracked_.find({c.id, c.attempt});
-        if (it == tracked_.end()) continue;
-        if (!c.held) {
-          verdicts.emplace_back(it->second, Verdict::kLost);
-          tracked_.erase(it);
-        } else if (c.cancel_requested) {
-          verdicts.emplace_back(it->second, Verdict::kCancelRequested);
-        }
-      }
+      it->second.renewed = std::max(it->second.renewed, sent);
+      if (c.cancel_requested)
+        verdicts.emplace_back(it->second.on_verdict, Verdict::kCancelRequested);
     }
   }
   for (auto& [cb, verdict] : verdicts) cb(verdict);
+}
+
+// Unrenewed leases expire on the database's clock; a run must end before
+// another replica can take its job over, even while a renewal hangs.
+void LeaseKeeper::Watch() {
+  const auto limit = std::chrono::milliseconds(lease_ms_ - lease_ms_ / 3);
+  const auto tick =
+      std::chrono::milliseconds(std::clamp<int64_t>(lease_ms_ / 24, 10, 1000));
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_.wait_for(lock, tick, [this] { return stop_; })) {
+    const auto now = std::chrono::steady_clock::now();
+    std::vector<OnVerdict> lost;
+    for (auto it = tracked_.begin(); it != tracked_.end();) {
+      if (now - it->second.renewed < limit) {
+        ++it;
+        continue;
+      }
+      lost.push_back(std::move(it->second.on_verdict));
+      it = tracked_.erase(it);
+    }
+    if (lost.empty()) continue;
+    spdlog::error("leases not renewed for {} ms: stopping {} run(s)",
+                  limit.count(), lost.size());
+    lock.unlock();
+    for (auto& cb : lost) cb(Verdict::kLost);
+    lock.lock();
+  }
 }
 
 }  // namespace mg::server

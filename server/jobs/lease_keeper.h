@@ -1,7 +1,10 @@
 // Keeps a replica's leases on the job store (server/store/job_store.h)
 // alive: renews them every third of the lease, stops a run whose lease is
 // gone or that was cancelled through another replica, and sends the jobs of
-// replicas that stopped renewing back to the queue.
+// replicas that stopped renewing back to the queue. A watchdog of its own
+// stops every run whose lease has gone two thirds of its length without a
+// renewal, whether the renewal failed or is still hanging (a blocked
+// connection): the run ends before the lease can pass to another replica.
 #pragma once
 
 #include <chrono>
@@ -41,20 +44,29 @@ class LeaseKeeper {
   // Renewals after a change notification (a cancel) come at most this often.
   static constexpr auto kMinRenewGap = std::chrono::milliseconds(100);
 
+  enum class Fault { kNone, kRenewalsFail, kRenewalsHang };
+  struct Tracked {
+    OnVerdict on_verdict;
+    std::chrono::steady_clock::time_point renewed;  // or claimed
+  };
+
   void Loop();
+  StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<LeaseRef>& leases);
   void RenewOnce();
+  void Watch();
 
   JobStore* store_;
   const int64_t lease_ms_;
   const JobStore::CrashVerdict quarantine_;
   std::function<void(const JobRecord&)> on_requeued_;
-  const bool renewals_fail_;  // the test hook in lease_keeper.cc
+  const Fault fault_;  // the test hooks in lease_keeper.cc
   std::mutex mu_;
+  std::condition_variable stopping_;
   // By (job, attempt): a stale attempt's verdict never reaches a newer one.
-  std::map<std::pair<std::string, int>, OnVerdict> tracked_;
+  std::map<std::pair<std::string, int>, Tracked> tracked_;
   std::chrono::steady_clock::time_point last_renewed_;
   bool stop_ = false;
-  std::thread thread_;
+  std::thread thread_, watchdog_;
 };
 
 }  // namespace mg::server

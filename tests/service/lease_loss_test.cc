@@ -1,5 +1,6 @@
 // A replica that loses its lease while alive (every renewal fails, as with
-// a store out of reach) stops the run before the lease can pass to another
+// a store out of reach, or the renewal call never returns, as with a
+// blocked connection) stops the run before the lease can pass to another
 // replica, and leaves the job's files as they were: the next holder's run
 // resumes from them (server/jobs/lease_keeper.h).
 #include <gtest/gtest.h>
@@ -57,10 +58,10 @@ bool LogShows(const ServerProcess& server, const std::string& text,
   return false;
 }
 
-TEST(LeaseLoss, ARunWhoseRenewalsFailStopsAndLeavesItsFilesAlone) {
+void ExpectTheRunStopsAndLeavesItsFilesAlone(const char* renewal_fault) {
   const std::string root = MakeTempDir("mg-lease-loss-");
   WriteSyntheticCapture(root + "/capture", 3, 32);
-  ScopedFault fault("renewal-fails");  // the server inherits it
+  ScopedFault fault(renewal_fault);  // the server inherits it
   ServerProcess server(root + "/data",
                        {"--workers", "1", "--lease-seconds", kLeaseSeconds});
   ASSERT_TRUE(server.Start()) << server.log_path();
@@ -85,6 +86,16 @@ TEST(LeaseLoss, ARunWhoseRenewalsFailStopsAndLeavesItsFilesAlone) {
   EXPECT_EQ(FilesOf(job_dir), stopped)
       << "a run without its lease went on writing";
   RemoveTree(root);
+}
+
+TEST(LeaseLoss, ARunWhoseRenewalsFailStopsAndLeavesItsFilesAlone) {
+  ExpectTheRunStopsAndLeavesItsFilesAlone("renewal-fails");
+}
+
+// The renewal call blocks for good: only the watchdog's clock can stop the
+// run, since no renewal ever returns to report the loss.
+TEST(LeaseLoss, ARunWhoseRenewalHangsStopsAndLeavesItsFilesAlone) {
+  ExpectTheRunStopsAndLeavesItsFilesAlone("renewal-hangs");
 }
 
 }  // namespace
