@@ -20,7 +20,7 @@
 #include "server/app/connection_limits.h"
 #include "server/app/data_dir_lock.h"
 #include "server/app/http_endpoints.h"
-#include "server/app/periodic_task.h"
+#include "server/util/periodic_task.h"
 #include "server/app/readiness.h"
 #include "server/events/event_archive.h"
 #include "server/events/event_hub.h"

@@ -31,9 +31,11 @@ LeaseKeeper::LeaseKeeper(JobStore* store, double lease_seconds,
       fault_(FaultIs("renewal-fails")   ? Fault::kRenewalsFail
              : FaultIs("renewal-hangs") ? Fault::kRenewalsHang
                                         : Fault::kNone),
-      last_renewed_(std::chrono::steady_clock::now()) {
+      last_renewed_(std::chrono::steady_clock::now()),
+      watchdog_(std::chrono::milliseconds(
+                    std::clamp<int64_t>(lease_ms_ / 24, 10, 1000)),
+                [this] { StopUnrenewed(); }) {
   thread_ = std::thread([this] { Loop(); });
-  watchdog_ = std::thread([this] { Watch(); });
 }
 
 LeaseKeeper::~LeaseKeeper() {
@@ -43,7 +45,6 @@ LeaseKeeper::~LeaseKeeper() {
   }
   stopping_.notify_all();
   thread_.join();
-  watchdog_.join();
 }
 
 void LeaseKeeper::Track(const LeaseRef& lease, OnVerdict on_verdict) {
@@ -157,14 +158,12 @@ void LeaseKeeper::RenewOnce() {
 
 // Unrenewed leases expire on the database's clock; a run must end before
 // another replica can take its job over, even while a renewal hangs.
-void LeaseKeeper::Watch() {
+void LeaseKeeper::StopUnrenewed() {
   const auto limit = std::chrono::milliseconds(lease_ms_ - lease_ms_ / 3);
-  const auto tick =
-      std::chrono::milliseconds(std::clamp<int64_t>(lease_ms_ / 24, 10, 1000));
-  std::unique_lock<std::mutex> lock(mu_);
-  while (!stopping_.wait_for(lock, tick, [this] { return stop_; })) {
+  std::vector<OnVerdict> lost;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
     const auto now = std::chrono::steady_clock::now();
-    std::vector<OnVerdict> lost;
     for (auto it = tracked_.begin(); it != tracked_.end();) {
       if (now - it->second.renewed < limit) {
         ++it;
@@ -173,13 +172,11 @@ void LeaseKeeper::Watch() {
       lost.push_back(std::move(it->second.on_verdict));
       it = tracked_.erase(it);
     }
-    if (lost.empty()) continue;
-    spdlog::error("leases not renewed for {} ms: stopping {} run(s)",
-                  limit.count(), lost.size());
-    lock.unlock();
-    for (auto& cb : lost) cb(Verdict::kLost);
-    lock.lock();
   }
+  if (lost.empty()) return;
+  spdlog::error("leases not renewed for {} ms: stopping {} run(s)",
+                limit.count(), lost.size());
+  for (auto& cb : lost) cb(Verdict::kLost);
 }
 
 }  // namespace mg::server

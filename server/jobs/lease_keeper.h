@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "server/store/job_store.h"
+#include "server/util/periodic_task.h"
 
 namespace mg::server {
 
@@ -53,7 +54,7 @@ class LeaseKeeper {
   void Loop();
   StatusOr<std::vector<LeaseCheck>> Renew(const std::vector<LeaseRef>& leases);
   void RenewOnce();
-  void Watch();
+  void StopUnrenewed();
 
   JobStore* store_;
   const int64_t lease_ms_;
@@ -66,7 +67,9 @@ class LeaseKeeper {
   std::map<std::pair<std::string, int>, Tracked> tracked_;
   std::chrono::steady_clock::time_point last_renewed_;
   bool stop_ = false;
-  std::thread thread_, watchdog_;
+  std::thread thread_;
+  // Last: it runs StopUnrenewed on the members above until destroyed.
+  PeriodicTask watchdog_;
 };
 
 }  // namespace mg::server

@@ -1,5 +1,6 @@
 // Runs a task on its own thread at once and then every interval, until
-// destroyed: the server's sweeps (retention, orphan folders).
+// destroyed: the server's sweeps (retention, orphan folders) and the lease
+// watchdog (server/jobs/lease_keeper.h).
 #pragma once
 
 #include <chrono>

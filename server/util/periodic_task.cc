@@ -1,4 +1,4 @@
-#include "server/app/periodic_task.h"
+#include "server/util/periodic_task.h"
 
 #include <utility>
 
